@@ -1,0 +1,119 @@
+"""Every Parquet artefact's Arrow schema, defined once.
+
+Conventions:
+- Lengths in metres, masses in kg, forces in N, densities in kg/m^3; the object frame is z-up
+  (gravity along -z), as produced by ``phygrasp.objects``.
+- Per-part values are ``list<...>`` columns aligned with ``part_names``.
+- Fixed-size vectors are Arrow fixed-size lists: ``vec3`` (x, y, z) and ``mat3`` (row-major 3x3).
+- Each table carries ``schema.metadata[b"phygrasp.schema"]`` = its name and version, so readers
+  can refuse a stale artefact with a clear message.
+"""
+
+from __future__ import annotations
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+vec3 = pa.list_(pa.float64(), 3)
+mat3 = pa.list_(pa.float64(), 9)
+
+
+def _schema(name: str, version: int, fields: list[pa.Field]) -> pa.Schema:
+    return pa.schema(fields, metadata={b"phygrasp.schema": f"{name}/{version}".encode()})
+
+
+OBJECTS = _schema(
+    "objects",
+    1,
+    [
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("category", pa.string(), nullable=False),
+        pa.field("source", pa.string(), nullable=False),  # "synthetic" | "partnet"
+        pa.field("model_id", pa.string()),
+        pa.field("split", pa.string()),  # PartNet's train/val/test if stats/ lists it, else null
+        pa.field("scale", pa.float64()),  # factor applied to the source meshes to reach metres
+        pa.field("n_parts", pa.int32(), nullable=False),
+        pa.field("part_names", pa.list_(pa.string()), nullable=False),
+        pa.field("part_mesh_paths", pa.list_(pa.string()), nullable=False),  # relative to the table's folder
+        pa.field("part_watertight", pa.list_(pa.bool_()), nullable=False),
+        # "mesh": signed volume of the closed mesh; "convex_hull": fallback for non-watertight parts
+        pa.field("part_volume_method", pa.list_(pa.string()), nullable=False),
+        pa.field("part_volume", pa.list_(pa.float64()), nullable=False),  # m^3
+        pa.field("part_centroid", pa.list_(vec3), nullable=False),  # m, volume centroid
+        # inertia about the part's own centroid at unit density (kg m^2 per kg/m^3); scale by density
+        pa.field("part_unit_inertia", pa.list_(mat3), nullable=False),
+        pa.field("part_area", pa.list_(pa.float64()), nullable=False),  # m^2
+        pa.field("bounds_min", vec3, nullable=False),
+        pa.field("extents", vec3, nullable=False),  # bounding-box extents, m
+    ],
+)
+
+REJECTS = _schema(
+    "rejects",
+    1,
+    [
+        pa.field("id", pa.string(), nullable=False),  # object_id or instance_id
+        pa.field("stage", pa.string(), nullable=False),
+        pa.field("reason", pa.string(), nullable=False),  # a short code, see each stage's docs
+        pa.field("detail", pa.string()),  # human-readable explanation
+    ],
+)
+
+INSTANCES = _schema(
+    "instances",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),  # "<object_id>:<config_index>"
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("category", pa.string(), nullable=False),
+        pa.field("config_index", pa.int32(), nullable=False),
+        pa.field("part_names", pa.list_(pa.string()), nullable=False),
+        pa.field("part_material", pa.list_(pa.string()), nullable=False),
+        pa.field("part_friction", pa.list_(pa.float64()), nullable=False),
+        pa.field("part_density", pa.list_(pa.float64()), nullable=False),
+        pa.field("part_fragility", pa.list_(pa.int8()), nullable=False),  # 1 very fragile .. 5 very tough
+        pa.field("part_max_force", pa.list_(pa.float64()), nullable=False),  # N, max normal force
+        pa.field("has_preference", pa.bool_(), nullable=False),
+        # grasp preference per part, sums to 1 (uniform when has_preference is false)
+        pa.field("part_preference", pa.list_(pa.float64()), nullable=False),
+        pa.field("part_mass", pa.list_(pa.float64()), nullable=False),  # kg
+        pa.field("mass", pa.float64(), nullable=False),  # kg
+        pa.field("com", vec3, nullable=False),  # m, object frame
+        pa.field("inertia", mat3, nullable=False),  # kg m^2 about the COM, object-frame axes
+    ],
+)
+
+
+def write_table(table: pa.Table, path, schema: pa.Schema, **kwargs) -> None:
+    """Write ``table`` cast to ``schema`` (so column order and types never drift), atomically."""
+    import os
+
+    table = table.select(schema.names).cast(schema)
+    tmp = f"{path}.tmp-{os.getpid()}"
+    pq.write_table(table, tmp, **kwargs)
+    os.replace(tmp, path)
+
+
+def read_table(path, schema: pa.Schema) -> pa.Table:
+    """Read an artefact and check it was written with ``schema``'s name and version."""
+    table = pq.read_table(path)
+    want = schema.metadata[b"phygrasp.schema"]
+    got = (table.schema.metadata or {}).get(b"phygrasp.schema")
+    if got != want:
+        raise ValueError(f"{path}: expected schema {want.decode()}, found {got.decode() if got else 'none'}; rerun the stage that writes it")
+    return table
+
+
+# --- surface point clouds (per object; geometry only) -------------------------------------------
+vec3f = pa.list_(pa.float32(), 3)
+
+CLOUDS = _schema(
+    "clouds",
+    1,
+    [
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("xyz", pa.list_(vec3f), nullable=False),  # (n_points, 3), m, object frame
+        pa.field("normals", pa.list_(vec3f), nullable=False),  # (n_points, 3), outward unit normals
+        pa.field("part_index", pa.list_(pa.int16()), nullable=False),  # (n_points,), index into part_names
+    ],
+)
