@@ -1,0 +1,107 @@
+"""A shard of data_v0 folders -> per-part PLY meshes + rows of the objects table (and rejects)."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from phygrasp.objects.partnet import ObjectRejected, read_object, read_splits, snake_case
+from phygrasp.rng import shard_members, stable_hash
+from phygrasp.schemas import OBJECTS, REJECTS
+
+log = logging.getLogger(__name__)
+STAGE = "objects"
+
+
+def list_objects(root: Path, categories: list[str] | None, per_category: int, seed: int) -> list[str]:
+    """The anno_ids to use: every folder under ``root``, keeping at most ``per_category`` per
+    category (a seeded, order-independent choice) and only ``categories`` when given. Folders whose
+    meta.json cannot be read are kept, so that the reader records them as rejects."""
+    wanted = {snake_case(c) for c in categories} if categories else None
+    by_category: dict[str, list[str]] = {}
+    for folder in sorted(p for p in Path(root).iterdir() if p.is_dir()):
+        try:
+            category = snake_case(json.loads((folder / "meta.json").read_text())["model_cat"])
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            category = ""  # unreadable: always listed, rejected later with its reason
+        if category and wanted is not None and category not in wanted:
+            continue
+        by_category.setdefault(category, []).append(folder.name)
+    chosen = []
+    for category, ids in by_category.items():
+        ids = sorted(ids, key=lambda i: stable_hash(seed, "objects", i))
+        chosen += ids if category == "" else ids[:per_category]
+    return sorted(chosen)
+
+
+def build_objects(root: Path, anno_ids: list[str], out_dir: Path, mesh_subdir: str,
+                  real_size: dict[str, float], default_real_size: float, source: str,
+                  progress=None) -> tuple[pa.Table, pa.Table]:
+    """Read each folder, write its parts as ``out_dir/mesh_subdir/<object_id>/<i>.ply`` and return
+    (objects rows, rejects rows). A bad folder becomes a reject; nothing else is affected."""
+    root, out_dir = Path(root), Path(out_dir)
+    splits = read_splits(root)
+    rows, rejects = [], []
+    for n, anno_id in enumerate(anno_ids):
+        try:
+            obj = read_object(root / anno_id, real_size, default_real_size)
+        except ObjectRejected as exc:
+            log.warning("reject %s: %s", anno_id, exc)
+            rejects.append({"id": anno_id, "stage": STAGE, "reason": exc.reason, "detail": exc.detail})
+            continue
+        mesh_dir = out_dir / mesh_subdir / obj.object_id
+        mesh_dir.mkdir(parents=True, exist_ok=True)
+        paths = []
+        for i, part in enumerate(obj.parts):
+            rel = f"{mesh_subdir}/{obj.object_id}/{i:02d}.ply"
+            part.mesh.export(out_dir / rel)
+            paths.append(rel)
+        vertices = np.concatenate([p.mesh.vertices for p in obj.parts])
+        lo, hi = vertices.min(0), vertices.max(0)
+        rows.append({
+            "object_id": obj.object_id, "category": obj.category, "source": source,
+            "model_id": obj.model_id, "split": splits.get(obj.object_id), "scale": obj.scale,
+            "n_parts": len(obj.parts), "part_names": [p.name for p in obj.parts],
+            "part_mesh_paths": paths, "part_watertight": [p.watertight for p in obj.parts],
+            "part_volume_method": [p.volume_method for p in obj.parts],
+            "part_volume": [p.volume for p in obj.parts],
+            "part_centroid": [p.centroid.tolist() for p in obj.parts],
+            "part_unit_inertia": [p.unit_inertia.ravel().tolist() for p in obj.parts],
+            "part_area": [float(p.mesh.area) for p in obj.parts],
+            "bounds_min": lo.tolist(), "extents": (hi - lo).tolist(),
+        })
+        if progress:
+            progress(n + 1, len(anno_ids))
+    return (pa.Table.from_pylist(rows, schema=OBJECTS), pa.Table.from_pylist(rejects, schema=REJECTS))
+
+
+def read_shard(root: Path, shard: int, n_shards: int, out_table: Path, out_rejects: Path,
+               meshes_dir: Path, categories, per_category: int, real_size: dict, default_real_size: float,
+               source: str, seed: int) -> dict:
+    """The ``read_objects`` job: one shard of the listed folders -> table, rejects, meshes."""
+    from phygrasp.schemas import write_table
+
+    out_table = Path(out_table)
+    ids = shard_members(list_objects(root, categories, per_category, seed), shard, n_shards)
+    objects_dir = out_table.parent
+    subdir = Path(meshes_dir).resolve().relative_to(objects_dir.resolve()).as_posix()
+    Path(meshes_dir).mkdir(parents=True, exist_ok=True)
+    table, rejects = build_objects(root, ids, objects_dir, subdir, real_size, default_real_size, source,
+                                   progress=lambda i, n: i % 50 == 0 and log.info("read %d/%d objects", i, n))
+    write_table(table, out_table, OBJECTS)
+    write_table(rejects, out_rejects, REJECTS)
+    return {"objects": table.num_rows, "rejects": rejects.num_rows, "listed": len(ids)}
+
+
+def merge_shards(tables: list[Path], out: Path, schema: pa.Schema, sort_key: str) -> int:
+    """Concatenate shard tables into one, sorted by ``sort_key``; returns the row count."""
+    from phygrasp.schemas import read_table, write_table
+
+    merged = pa.concat_tables([read_table(p, schema) for p in tables]) if tables else schema.empty_table()
+    merged = merged.sort_by(sort_key)
+    write_table(merged, out, schema)
+    return merged.num_rows

@@ -1,0 +1,47 @@
+"""Glue between Snakemake job scripts and the library: logging to the job's log file, the MLflow
+child run, timing. A job script is then only::
+
+    from phygrasp.workflow import job
+    with job(snakemake, "sample_materials") as run:
+        counts = materials.sample_shard(...)
+        run.log_metrics(counts)
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from contextlib import contextmanager
+
+from phygrasp.tracking import JobRun
+
+
+def setup_logging(log_path: str | None) -> None:
+    """Send this process's logging (and warnings, and uncaught tracebacks) to ``log_path``."""
+    handlers = [logging.FileHandler(log_path, mode="w")] if log_path else [logging.StreamHandler(sys.stderr)]
+    logging.basicConfig(level=logging.INFO, handlers=handlers, force=True,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    logging.captureWarnings(True)
+
+
+@contextmanager
+def job(smk, stage: str):
+    """Run one Snakemake job: log to ``smk.log[0]``, track as a child run, record its wall time."""
+    setup_logging(smk.log[0] if len(smk.log) else None)
+    log = logging.getLogger(f"phygrasp.{stage}")
+    wildcards = {k: v for k, v in smk.wildcards.items()}
+    params = {k: v for k, v in smk.params.items()}
+    run = JobRun(stage, tags=wildcards, params=params)
+    log.info("start %s %s", stage, wildcards)
+    start = time.perf_counter()
+    try:
+        yield run
+    except BaseException:
+        log.exception("%s failed", stage)
+        run.end("FAILED")
+        raise
+    seconds = time.perf_counter() - start
+    log.info("done %s in %.2f s", stage, seconds)
+    run.log_metrics({"wall_time_s": seconds})
+    run.end("FINISHED")

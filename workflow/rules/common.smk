@@ -1,0 +1,29 @@
+# Shared helpers for all rule files.
+from phygrasp import tracking
+
+SHARDS = list(range(config["shards"]))
+ALL_TARGETS = []
+
+
+wildcard_constraints:
+    shard=r"\d+",
+
+
+def shard_paths(pattern):
+    """Every shard's path for a `{shard}` pattern."""
+    return expand(pattern, shard=SHARDS)
+
+
+def start_tracking():
+    """Create the MLflow store (once, before any job) and open this invocation's parent run."""
+    if config["tracking"]["enabled"]:
+        try:
+            tracking.start_invocation(config["tracking"]["db"], config["tracking"]["experiment"],
+                                      config, repo=os.path.join(workflow.basedir, ".."))
+        except Exception as error:  # tracking never stops the science
+            print(f"MLflow tracking disabled for this run: {error}", file=sys.stderr)
+
+
+def end_tracking(status):
+    if config["tracking"]["enabled"]:
+        tracking.end_invocation(status)

@@ -1,0 +1,40 @@
+# Materials: per-object material configurations (instances) with their rigid-body physics.
+
+MAT = config["materials"]
+
+
+rule sample_materials:
+    input:
+        objects="results/objects/shard-{shard}.parquet",
+    output:
+        "results/instances/shard-{shard}.parquet",
+    params:
+        table=MAT["table"],
+        names=MAT["names"],
+        configs_per_object=MAT["configs_per_object"],
+        distinct=MAT["distinct_per_instance"],
+        preference_fraction=MAT["preference_fraction"],
+        force_base=MAT["fragility_force_base"],
+        seed=config["seed"],
+    log:
+        "results/logs/materials/sample_materials-{shard}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/sample_materials.py"
+
+
+rule plot_dataset_stats:
+    input:
+        shard_paths("results/instances/shard-{shard}.parquet"),
+    output:
+        report("results/figures/dataset_stats.png", caption="../report/dataset_stats.rst", category="Dataset"),
+    log:
+        "results/logs/materials/plot_dataset_stats.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/plot_dataset_stats.py"
+
+
+ALL_TARGETS += rules.plot_dataset_stats.output

@@ -1,0 +1,60 @@
+# Objects: the embedded synthetic library (PartNet data_v0 layout) or real PartNet, read per shard.
+
+OBJ = config["objects"]
+OBJECTS_ROOT = OBJ["partnet_root"] if OBJ["source"] == "partnet" else "results/objects/synthetic/data_v0"
+
+
+rule generate_objects:
+    output:
+        directory("results/objects/synthetic/data_v0"),
+    params:
+        categories=OBJ["categories"],
+        per_category=OBJ["per_category"],
+        seed=config["seed"],
+    log:
+        "results/logs/objects/generate_objects.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/generate_objects.py"
+
+
+rule read_objects:
+    input:
+        OBJECTS_ROOT,
+    output:
+        table="results/objects/shard-{shard}.parquet",
+        rejects="results/objects/rejects-{shard}.parquet",
+        meshes=directory("results/objects/meshes/shard-{shard}"),
+    params:
+        source=OBJ["source"],
+        categories=OBJ["categories"],
+        per_category=OBJ["per_category"],
+        real_size=OBJ["real_size"],
+        default_real_size=OBJ["default_real_size"],
+        n_shards=config["shards"],
+        seed=config["seed"],
+    log:
+        "results/logs/objects/read_objects-{shard}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/read_objects.py"
+
+
+rule merge_objects:
+    input:
+        tables=shard_paths("results/objects/shard-{shard}.parquet"),
+        rejects=shard_paths("results/objects/rejects-{shard}.parquet"),
+    output:
+        table="results/objects/objects.parquet",
+        rejects="results/objects/rejects.parquet",
+    log:
+        "results/logs/objects/merge_objects.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/merge_objects.py"
+
+
+ALL_TARGETS += rules.merge_objects.output

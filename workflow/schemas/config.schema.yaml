@@ -1,0 +1,31 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  PhyGrasp workflow configuration. Each stage section's schema lives in its own file
+  (named by `$section`); phygrasp.config inlines them. Every key has a default.
+type: object
+additionalProperties: false
+properties:
+  seed:
+    type: integer
+    minimum: 0
+    default: 0
+    description: master seed; every random draw is keyed on (seed, what is drawn)
+  shards:
+    type: integer
+    minimum: 1
+    maximum: 100000
+    default: 4
+    description: number of shards for every per-shard stage; artefacts do not depend on it
+  gravity:
+    type: number
+    exclusiveMinimum: 0
+    default: 9.81
+    description: m/s^2, along -z of the object frame
+  tracking:
+    $section: tracking.schema.yaml
+  objects:
+    $section: objects.schema.yaml
+  materials:
+    $section: materials.schema.yaml
+  gripper:
+    $section: gripper.schema.yaml
