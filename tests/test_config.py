@@ -1,0 +1,45 @@
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from conftest import REPO
+from phygrasp import config
+
+
+def test_defaults_fill_every_section():
+    cfg = config.validate({})
+    assert cfg["materials"]["configs_per_object"] == 8
+    assert cfg["objects"]["real_size"]["mug"] == 0.1
+    assert cfg["gripper"]["grip_force"] == 20.0
+
+
+def test_shipped_config_and_ci_subset_are_valid():
+    cfg = config.load(REPO / "config.yaml", REPO / "tests" / "ten_objects.yaml")
+    assert len(cfg["objects"]["categories"]) == 10 and cfg["objects"]["per_category"] == 1
+
+
+@pytest.mark.parametrize("bad, key", [
+    ({"sede": 1}, "sede"),
+    ({"materials": {"configs_per_objet": 2}}, "materials.configs_per_objet"),
+    ({"materials": {"configs_per_object": "many"}}, "materials.configs_per_object"),
+    ({"materials": {"preference_fraction": 1.5}}, "materials.preference_fraction"),
+    ({"objects": {"source": "shapenet"}}, "objects.source"),
+    ({"objects": {"source": "partnet"}}, "objects.partnet_root"),
+    ({"shards": 0}, "shards"),
+])
+def test_bad_values_are_refused_naming_the_key(bad, key):
+    with pytest.raises(config.ConfigError, match=key.replace(".", r"\.")):
+        config.validate(bad)
+
+
+def test_snakemake_refuses_a_bad_key_before_any_job(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"materials": {"colour": "red"}}))
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--snakefile", str(REPO / "workflow" / "Snakefile"),
+                           "--directory", str(tmp_path), "--configfile", str(bad)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0
+    assert "materials.colour" in proc.stderr + proc.stdout
+    assert not (tmp_path / "results").exists()

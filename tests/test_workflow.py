@@ -1,0 +1,77 @@
+"""The whole DAG on the ten-object CI subset (tests/ten_objects.yaml), run once per session."""
+
+import re
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from conftest import REPO
+
+pytestmark = pytest.mark.workflow
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile"),
+             "--configfile", str(REPO / "tests" / "ten_objects.yaml")]
+
+
+def snakemake(workdir, *args, check=True):
+    proc = subprocess.run([*SNAKEMAKE, "--directory", str(workdir), *args], capture_output=True, text=True, timeout=1800)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}")
+    return proc
+
+
+def planned_rules(proc) -> set[str]:
+    """Rule names in a dry run's job table."""
+    table = proc.stdout.split("Job stats:")[-1]
+    return set(re.findall(r"^([a-z_]+)\s+\d+$", table, flags=re.M)) - {"total"}
+
+
+@pytest.fixture(scope="session")
+def ci_run(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("ci-run")
+    snakemake(workdir, "--cores", "2")
+    return workdir
+
+
+def test_dag_produces_objects_instances_and_figures(ci_run):
+    objects = pd.read_parquet(ci_run / "results/objects/objects.parquet")
+    assert len(objects) == 10 and objects.category.nunique() == 10
+    assert (pd.read_parquet(ci_run / "results/objects/rejects.parquet").shape[0]) == 0
+    instances = pd.concat(pd.read_parquet(p) for p in sorted((ci_run / "results/instances").glob("shard-*.parquet")))
+    assert len(instances) == 40 and instances.instance_id.is_unique
+    assert (instances.mass > 0).all()
+    assert (ci_run / "results/figures/dataset_stats.png").stat().st_size > 10_000
+    assert (ci_run / "results/logs/materials/sample_materials-0.log").read_text().count("done sample_materials") == 1
+
+
+def test_rerun_after_success_does_nothing(ci_run):
+    proc = snakemake(ci_run, "-n")
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+
+
+def test_forcerun_one_stage_reruns_it_and_its_dependents_only(ci_run):
+    rules = planned_rules(snakemake(ci_run, "-n", "--forcerun", "sample_materials"))
+    assert {"sample_materials", "plot_dataset_stats"} <= rules
+    assert not rules & {"generate_objects", "read_objects", "merge_objects"}
+
+
+def test_changing_a_stage_key_reruns_that_stage_only(ci_run):
+    rules = planned_rules(snakemake(ci_run, "-n", "--config", "materials={'configs_per_object': 5}"))
+    assert "sample_materials" in rules
+    assert not rules & {"generate_objects", "read_objects", "merge_objects"}
+
+
+def test_every_job_has_a_child_run_under_one_parent(ci_run):
+    from mlflow.tracking import MlflowClient
+
+    from phygrasp.tracking import tracking_uri
+
+    client = MlflowClient(tracking_uri=tracking_uri(ci_run / "results/mlflow.db"))
+    runs = client.search_runs([client.get_experiment_by_name("phygrasp").experiment_id], max_results=1000)
+    parents = [r for r in runs if r.data.tags.get("phygrasp.kind") == "invocation"]
+    assert len(parents) == 1 and parents[0].info.status == "FINISHED"
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
+    stages = {r.data.tags["stage"] for r in children}
+    assert {"generate_objects", "read_objects", "merge_objects", "sample_materials", "plot_dataset_stats"} <= stages
+    assert all(r.info.status == "FINISHED" for r in children)
