@@ -1,0 +1,255 @@
+"""Job functions of the grasps stage: per-object point clouds and per-instance analytical labels.
+
+    sample_clouds(objects_table, objects_dir, n_points, seed)            -> CLOUDS table
+    label_instances(instances, objects_table, objects_dir, clouds, gripper, params, seed)
+                                                                         -> (GRASPS, REJECTS, summary)
+
+Per instance: ``n_samples`` candidates (candidates.py), force check of the geometrically valid
+ones (forces.py), then up to ``max_pairs`` positives (feasible) and ``max_pairs`` negatives, each a
+uniformly random subset. Negatives are first the candidates that reached the force check and
+failed it (force_infeasible, grip_force_exceeded, fragility_exceeded); if those are fewer than
+``max_pairs``, not_antipodal candidates fill up (random too). solver_failure, width and ray-
+degeneracy candidates are never used as pairs (their label says nothing about the object's
+physics). Instances with fewer than ``min_positives`` feasible candidates are rejected.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+from scipy.spatial import cKDTree
+
+from phygrasp.gripper import Gripper
+from phygrasp.grasps.affordance import affordance_map
+from phygrasp.grasps.candidates import CODE, PENDING, REASONS, sample_candidates
+from phygrasp.grasps.forces import ForceChecker, disturbance_gravities
+from phygrasp.grasps.geometry import PartUnion
+from phygrasp.objects import load_parts
+from phygrasp.rng import rng_for
+from phygrasp.schemas import CLOUDS, GRASPS, REJECTS
+
+log = logging.getLogger(__name__)
+STAGE = "grasps"
+
+DEFAULT_PARAMS = {
+    "n_samples": 1000,  # candidate p1 samples per instance
+    "max_pairs": 200,  # positives kept, and negatives kept, per instance
+    "min_positives": 10,  # fewer feasible candidates -> instance rejected
+    "affordance_sigma_rel": 0.05,  # Gaussian sigma / bounding-box diagonal
+    "disturbance_tilt_deg": 10.0,  # gravity also tilted by +-this about x and y; 0: gravity only
+    "gravity": 9.81,  # m/s^2
+    "solver_max_iter": 100,
+    "solver_time_limit_s": 1.0,
+}
+NEGATIVE_CODES = [CODE["force_infeasible"], CODE["grip_force_exceeded"], CODE["fragility_exceeded"]]
+
+
+def sample_clouds(objects_table: pa.Table, objects_dir: Path, n_points: int, seed: int) -> pa.Table:
+    """One area-uniform surface cloud per object (CLOUDS): ``n_points`` points with outward
+    normals and part index, drawn from rng_for(seed, "cloud", object_id). An object whose meshes
+    cannot be loaded or sampled is logged and left out; label_instances rejects its instances."""
+    rows = []
+    for row in objects_table.to_pylist():
+        try:
+            union = PartUnion(load_parts(objects_dir, row))
+            xyz, normals, part, _ = union.sample(n_points, rng_for(seed, "cloud", row["object_id"]))
+        except Exception as exc:  # bad geometry must not stop the run
+            log.warning("no cloud for %s: %s", row["object_id"], exc)
+            continue
+        rows.append({"object_id": row["object_id"], "xyz": xyz.astype(np.float32), "normals": normals.astype(np.float32), "part_index": part.astype(np.int16)})
+    return _to_table(rows, CLOUDS)
+
+
+def cloud_arrays(clouds: pa.Table) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """object_id -> (xyz (P,3), normals (P,3), part_index (P,)) from a CLOUDS table."""
+    out = {}
+    for i, oid in enumerate(clouds.column("object_id").to_pylist()):
+        xyz = _vec_list(clouds.column("xyz")[i])
+        nrm = _vec_list(clouds.column("normals")[i])
+        part = np.asarray(clouds.column("part_index")[i].values.to_numpy(zero_copy_only=False), dtype=np.int16)
+        out[oid] = (xyz, nrm, part)
+    return out
+
+
+def label_instances(
+    instances: pa.Table,
+    objects_table: pa.Table,
+    objects_dir: Path,
+    clouds: pa.Table,
+    gripper: Gripper,
+    params: dict,
+    seed: int,
+    progress=None,
+) -> tuple[pa.Table, pa.Table, dict]:
+    """Analytical grasp labels for every instance (GRASPS), rejected instances (REJECTS) and a
+    summary dict. Each object's meshes are loaded once for all its instances; any failure of one
+    object or instance becomes a reject row. ``progress(done, total)`` is called per instance."""
+    p = {**DEFAULT_PARAMS, **(params or {})}
+    unknown = set(p) - set(DEFAULT_PARAMS)
+    if unknown:
+        raise ValueError(f"unknown grasp label parameters: {sorted(unknown)}")
+    checker = ForceChecker(gripper, disturbance_gravities(p["gravity"], p["disturbance_tilt_deg"]), p["solver_max_iter"], p["solver_time_limit_s"])
+    objects = {r["object_id"]: r for r in objects_table.to_pylist()}
+    cloud_of = cloud_arrays(clouds)
+    by_object: dict[str, list[dict]] = {}
+    for inst in instances.to_pylist():
+        by_object.setdefault(inst["object_id"], []).append(inst)
+
+    rows, rejects, totals = [], [], Counter()
+    stats = Counter()
+    total, done = instances.num_rows, 0
+    t_start = time.perf_counter()
+    for oid in sorted(by_object):
+        insts = sorted(by_object[oid], key=lambda r: r["instance_id"])
+        try:
+            if oid not in objects:
+                raise LookupError(f"object {oid} not in the objects table")
+            union = PartUnion(load_parts(objects_dir, objects[oid]))
+            geometry_error = None
+        except Exception as exc:
+            geometry_error = f"{type(exc).__name__}: {exc}"
+        for inst in insts:
+            iid = inst["instance_id"]
+            try:
+                if geometry_error is not None:
+                    rejects.append(_reject(iid, "bad_geometry", geometry_error))
+                elif oid not in cloud_of:
+                    rejects.append(_reject(iid, "no_cloud", f"object {oid} has no point cloud"))
+                else:
+                    row, reject = label_instance(union, cloud_of[oid], inst, gripper, checker, p, seed)
+                    info = row if reject is None else reject
+                    totals.update(info["_counts"])
+                    stats["n_solves"] += info["_n_solves"]
+                    stats["solve_time_s"] += info["_solve_time"]
+                    if reject is not None:
+                        rejects.append(_reject(iid, reject["reason"], reject["detail"]))
+                    else:
+                        rows.append(row)
+            except Exception as exc:  # a bug or bad data in one instance must not stop the run
+                log.exception("labelling %s failed", iid)
+                rejects.append(_reject(iid, "label_error", f"{type(exc).__name__}: {exc}"))
+            done += 1
+            if progress is not None:
+                progress(done, total)
+    wall = time.perf_counter() - t_start
+    summary = {
+        "n_instances": total,
+        "n_labelled": len(rows),
+        "n_rejected": len(rejects),
+        "reject_reasons": dict(Counter(r["reason"] for r in rejects)),
+        "reason_counts": {r: int(totals.get(r, 0)) for r in REASONS},
+        "n_solves": int(stats["n_solves"]),
+        "solve_time_s": float(stats["solve_time_s"]),
+        "wall_time_s": wall,
+        "solves_per_s": float(stats["n_solves"] / stats["solve_time_s"]) if stats["solve_time_s"] > 0 else 0.0,
+        "mean_positives_kept": float(np.mean([len(r["pos_margin"]) for r in rows])) if rows else 0.0,
+    }
+    for r in rows:
+        for k in ("_counts", "_n_solves", "_solve_time"):
+            r.pop(k)
+    return _to_table(rows, GRASPS), _to_table(rejects, REJECTS), summary
+
+
+def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checker: ForceChecker, params: dict, seed: int):
+    """Label one instance. Returns (GRASPS row dict, None) or (None, reject dict); both carry the
+    private keys ``_counts`` (reason -> count), ``_n_solves`` and ``_solve_time``."""
+    t0 = time.perf_counter()
+    iid = inst["instance_id"]
+    friction = np.asarray(inst["part_friction"], dtype=np.float64)
+    fmax = np.asarray(inst["part_max_force"], dtype=np.float64)
+    pref = np.asarray(inst["part_preference"], dtype=np.float64)
+    if not (len(friction) == len(fmax) == len(pref) == union.n_parts):
+        raise ValueError(f"{iid}: per-part lists do not match the object's {union.n_parts} parts")
+    rng = rng_for(seed, STAGE, iid)
+    cand = sample_candidates(union, int(params["n_samples"]), friction, pref, gripper, rng)
+    pend = np.flatnonzero(cand.code == PENDING)
+    parts = np.stack([cand.part1[pend], cand.part2[pend]], axis=1).astype(np.int64)
+    res = checker.check(cand.p1[pend], cand.n1[pend], cand.p2[pend], cand.n2[pend], cand.axis[pend], friction[parts], fmax[parts], float(inst["mass"]), np.asarray(inst["com"], dtype=np.float64))
+    cand.code[pend] = res.code
+    squeeze = np.full(len(cand.code), np.nan)
+    squeeze[pend] = res.squeeze
+
+    counts = np.bincount(cand.code, minlength=len(REASONS))
+    private = {"_counts": dict(zip(REASONS, counts.tolist())), "_n_solves": res.n_solves, "_solve_time": res.solve_time}
+    pos_all = np.flatnonzero(cand.code == CODE["feasible"])
+    if len(pos_all) < int(params["min_positives"]):
+        detail = f"{len(pos_all)} feasible of {len(cand.code)} candidates (need {params['min_positives']}); " + ", ".join(f"{r}={c}" for r, c in zip(REASONS, counts) if c)
+        return None, {"reason": "too_few_positives", "detail": detail, **private}
+
+    n_keep = int(params["max_pairs"])
+    pos = _subset(rng, pos_all, n_keep)
+    neg = _subset(rng, np.flatnonzero(np.isin(cand.code, NEGATIVE_CODES)), n_keep)
+    if len(neg) < n_keep:
+        neg = np.r_[neg, _subset(rng, np.flatnonzero(cand.code == CODE["not_antipodal"]), n_keep - len(neg))]
+
+    xyz, _, _ = cloud
+    tree = cKDTree(xyz)
+    sigma = float(params["affordance_sigma_rel"]) * union.diagonal
+    contacts = np.concatenate([cand.p1[pos_all], cand.p2[pos_all]])
+    row = {
+        "instance_id": iid,
+        "object_id": inst["object_id"],
+        **_pairs("pos", cand, pos, tree),
+        "pos_margin": (gripper.grip_force / squeeze[pos]).astype(np.float32),
+        **_pairs("neg", cand, neg, tree),
+        "neg_reason": [REASONS[c] for c in cand.code[neg]],
+        "affordance": affordance_map(xyz.astype(np.float64), contacts, sigma),
+        "reason_counts": dict(zip(REASONS, counts.tolist())),
+        "n_candidates": len(cand.code),
+        "n_positive": len(pos_all),
+        "n_solves": res.n_solves,
+        "solve_time_s": res.solve_time,
+        "label_time_s": time.perf_counter() - t0,
+        **private,
+    }
+    return row, None
+
+
+def _subset(rng: np.random.Generator, idx: np.ndarray, k: int) -> np.ndarray:
+    """A uniformly random subset of at most ``k`` of ``idx``, in ascending order."""
+    if len(idx) <= k:
+        return idx
+    return np.sort(rng.choice(idx, size=k, replace=False))
+
+
+def _pairs(prefix: str, cand, sel: np.ndarray, tree: cKDTree) -> dict:
+    """The pair columns of candidates ``sel``; cloud indices are the nearest cloud points."""
+    i1 = tree.query(cand.p1[sel])[1] if len(sel) else np.zeros(0, dtype=np.int64)
+    i2 = tree.query(cand.p2[sel])[1] if len(sel) else np.zeros(0, dtype=np.int64)
+    return {
+        f"{prefix}_index": np.stack([i1, i2], axis=1).astype(np.int32),
+        f"{prefix}_p1": cand.p1[sel],
+        f"{prefix}_p2": cand.p2[sel],
+        f"{prefix}_n1": cand.n1[sel].astype(np.float32),
+        f"{prefix}_n2": cand.n2[sel].astype(np.float32),
+        f"{prefix}_part": np.stack([cand.part1[sel], cand.part2[sel]], axis=1).astype(np.int16),
+        f"{prefix}_width": cand.width[sel].astype(np.float32),
+    }
+
+
+def _reject(iid: str, reason: str, detail: str) -> dict:
+    return {"id": iid, "stage": STAGE, "reason": reason, "detail": detail}
+
+
+def _vec_list(scalar) -> np.ndarray:
+    """A list<fixed_size_list<float, 3>> cell as an (n, 3) float64 array."""
+    return np.asarray(scalar.values.flatten().to_numpy(zero_copy_only=False), dtype=np.float64).reshape(-1, 3)
+
+
+def _to_table(rows: list[dict], schema: pa.Schema) -> pa.Table:
+    """Rows (numpy arrays allowed) -> a table with exactly ``schema``."""
+    cols = {}
+    for f in schema:
+        vals = [r[f.name] for r in rows]
+        cols[f.name] = pa.array([_plain(v) for v in vals], type=f.type)
+    return pa.table(cols, schema=schema)
+
+
+def _plain(v):
+    """numpy arrays -> nested Python lists (what pa.array takes for nested list types)."""
+    return v.tolist() if isinstance(v, np.ndarray) else v

@@ -1,0 +1,138 @@
+import numpy as np
+import pytest
+import trimesh
+
+from phygrasp.gripper import Gripper
+from phygrasp.grasps.candidates import CODE, PENDING, antipodal, sample_candidates, tangent_basis, trace_pairs
+from phygrasp.grasps.geometry import PartUnion, group_last
+from phygrasp.rng import rng_for
+from test_grasps_helpers import HANDLE_RADIUS, HEAD_CENTER, box_parts, hammer_parts
+
+
+def test_area_uniform_sampling_with_outward_normals():
+    ext = np.array([0.3, 0.1, 0.02])  # faces of very different areas
+    union = PartUnion(box_parts(ext))
+    xyz, nrm, part, _ = union.sample(20000, np.random.default_rng(1))
+    # every point on the face its normal names, normals unit and outward
+    np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0)
+    axis = np.abs(nrm).argmax(1)
+    np.testing.assert_allclose(np.abs(xyz[np.arange(len(xyz)), axis]), ext[axis] / 2, atol=1e-12)
+    assert np.all(np.sign(xyz[np.arange(len(xyz)), axis]) == np.sign(nrm[np.arange(len(xyz)), axis]))
+    # the share of points per face pair follows area
+    areas = np.array([ext[1] * ext[2], ext[0] * ext[2], ext[0] * ext[1]]) * 2
+    share = np.bincount(axis, minlength=3) / len(axis)
+    np.testing.assert_allclose(share, areas / areas.sum(), atol=0.01)
+    assert np.all(part == 0)
+
+
+def test_inverted_part_gets_outward_normals():
+    box = box_parts()[0]
+    inverted = trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False)
+    union = PartUnion([inverted])
+    xyz, nrm, _, _ = union.sample(500, np.random.default_rng(0))
+    assert np.all(np.einsum("ij,ij->i", xyz, nrm) > 0)
+
+
+def test_part_weighted_sampling_ignores_area():
+    union = PartUnion(hammer_parts())
+    _, _, part, _ = union.sample(20000, np.random.default_rng(2), part_weights=[0.2, 0.8])
+    assert abs(np.mean(part == 1) - 0.8) < 0.01
+    _, _, part, _ = union.sample(2000, np.random.default_rng(2), part_weights=[0.0, 1.0])
+    assert np.all(part == 1)
+    with pytest.raises(ValueError):
+        union.sample(10, np.random.default_rng(2), part_weights=[0.0, 0.0])
+
+
+def test_group_last():
+    groups = np.array([0, 0, 1, 1, 1, 3])
+    keys = np.array([1.0, 5.0, 2.0, 9.0, 3.0, 1.0])
+    mask = np.array([True, True, True, False, True, True])
+    np.testing.assert_array_equal(group_last(groups, keys, mask, 4), [1, 4, -1, 5])
+
+
+def test_antipodal_uses_each_contacts_friction():
+    axis = np.array([[1.0, 0, 0]])
+    tilt = np.deg2rad(30)  # p2's normal 30 degrees off the axis
+    n2 = np.array([[np.cos(tilt), np.sin(tilt), 0]])
+    n1 = np.array([[-1.0, 0, 0]])
+    assert antipodal(axis, n1, n2, 0.1, 0.6)[0]  # tan 30 = 0.577 < 0.6
+    assert not antipodal(axis, n1, n2, 0.6, 0.5)[0]  # p2's own friction too low
+    assert not antipodal(-axis, n1, n2, 0.6, 0.6)[0]  # wrong direction
+
+
+def test_tangent_basis_orthonormal():
+    n = np.random.default_rng(3).normal(size=(100, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    t1, t2 = tangent_basis(n)
+    R = np.stack([n, t1, t2], axis=2)
+    np.testing.assert_allclose(R.transpose(0, 2, 1) @ R, np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0)
+
+
+def test_box_candidates_hit_the_opposite_face():
+    ext = np.array([0.06, 0.04, 0.1])
+    union = PartUnion(box_parts(ext))
+    c = sample_candidates(union, 400, [0.5], [1.0], Gripper(max_width=0.2), rng_for(0, "t"))
+    assert np.all((c.code != CODE["no_exit_hit"]) & (c.code != CODE["bad_exit"]))
+    ok = c.code == PENDING
+    assert ok.mean() > 0.5
+    # p2 lies on the face opposite p1 (parallel box faces), on the ray, with the opposite normal
+    np.testing.assert_allclose(c.n2[ok], -c.n1[ok], atol=1e-12)
+    np.testing.assert_allclose(c.p2[ok], c.p1[ok] + c.width[ok, None] * c.axis[ok], atol=1e-9)
+    axis = np.abs(c.n1[ok]).argmax(1)
+    np.testing.assert_allclose(np.abs(c.p2[ok][np.arange(ok.sum()), axis]), ext[axis] / 2, atol=1e-9)
+    # the direction lies in p1's friction cone
+    assert np.all(-np.einsum("ij,ij->i", c.axis, c.n1) >= 1 / np.sqrt(1 + 0.5**2) - 1e-12)
+    # candidates leaving through a side face fail Nguyen's test (or graze it, |n.v| <= 0.02)
+    others = c.code[~ok]
+    assert np.all(np.isin(others, [CODE["not_antipodal"], CODE["grazing"]])) and np.mean(others == CODE["not_antipodal"]) > 0.9
+
+
+def test_width_limits():
+    union = PartUnion(box_parts((0.06, 0.04, 0.1)))
+    c = sample_candidates(union, 400, [0.0], [1.0], Gripper(min_width=0.05, max_width=0.08), rng_for(0, "w"))
+    # mu = 0: rays along the normal, widths are exactly the box extents 0.06 / 0.04 / 0.1
+    width_of = {0.04: CODE["too_narrow"], 0.06: PENDING, 0.1: CODE["too_wide"]}
+    for w, code in width_of.items():
+        sel = np.isclose(c.width, w)
+        assert sel.any() and np.all(c.code[sel] == code)
+
+
+def test_hammer_union_rules():
+    """Rays through the overlap of head (part 0) and handle (part 1): p2 is the far side of the
+    union, never an interior face; p1 on a face buried in the other part is an interior contact."""
+    union = PartUnion(hammer_parts())
+    x0, z0 = HEAD_CENTER[0], HEAD_CENTER[2]
+    p1 = np.array(
+        [
+            [x0 - 0.01, 0.0, z0 + 0.02],  # head top, straight down through the buried handle end
+            [x0 - 0.02, 0.0, z0],  # head's -x face where the handle enters it: inside the handle
+            [0.24, 0.0, z0 + HANDLE_RADIUS],  # handle top inside the head
+            [0.10, 0.0, z0 + HANDLE_RADIUS],  # handle top, free
+            [0.10, 0.0, z0 + HANDLE_RADIUS],  # same, ray tilted so it exits through the side
+        ]
+    )
+    n1 = np.array([[0, 0, 1.0], [-1.0, 0, 0], [0, 0, 1.0], [0, 0, 1.0], [0, 0, 1.0]])
+    v = -n1.copy()
+    v[4] = [0.0, 0.6, -0.8]
+    c = trace_pairs(union, p1, n1, np.array([0, 0, 1, 1, 1], dtype=np.int16), v, [0.45, 0.4], Gripper(max_width=0.2))
+    assert c.code[0] == PENDING and c.part2[0] == 0
+    np.testing.assert_allclose(c.p2[0], [x0 - 0.01, 0.0, z0 - 0.02], atol=1e-9)  # head bottom, not handle bottom
+    np.testing.assert_allclose(c.width[0], 0.04, atol=1e-9)
+    assert c.code[1] == CODE["interior_contact"] and c.code[2] == CODE["interior_contact"]
+    assert c.code[3] == PENDING and c.part2[3] == 1
+    np.testing.assert_allclose(c.width[3], 2 * HANDLE_RADIUS, atol=1e-3)  # 32-gon, exact at a vertex line
+    assert c.code[4] == CODE["not_antipodal"]
+
+
+def test_sampled_hammer_candidates_are_consistent():
+    union = PartUnion(hammer_parts())
+    c = sample_candidates(union, 3000, [0.4, 0.4], [0.0, 1.0], Gripper(max_width=0.2), rng_for(1, "h"))
+    assert np.all(c.part1 == 1)
+    inside = c.p1[:, 0] > 0.23 + 1e-6
+    assert inside.any() and np.all(c.code[inside] == CODE["interior_contact"])
+    assert np.all(c.code[c.p1[:, 0] < 0.23 - 1e-3] != CODE["interior_contact"])
+    # every exit is on the union's outer surface: never strictly inside the head box
+    ok = c.code == PENDING
+    strictly_inside_head = np.all(np.abs(c.p2[ok] - HEAD_CENTER) < np.array([0.02, 0.06, 0.02]) - 1e-6, axis=1)
+    assert ok.sum() > 100 and not strictly_inside_head.any()
