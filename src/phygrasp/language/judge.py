@@ -1,0 +1,167 @@
+"""Entry point: judge the test set and mark the hard set (paper Listing 3).
+
+Backends (``hard_set.backend``):
+
+- ``rules`` (offline, default): :func:`hard_scores` over the five cues, computed from each
+  instance's physics (not from its text); the hard set is the top ``round(fraction * n_test)``
+  test instances by score, ties broken by ``rng_for(seed, "language", "judge", instance_id)``.
+  ``judge_answer`` is "A" for the hard set and "B" for the rest; ``judge_score`` holds the score.
+- ``local`` / ``openai``: the paper's A / B / "I don't know" prompt on each test instance's summary
+  (its paragraph when the summary failed), parsed strictly by :func:`parse_judge_reply`; an
+  unparseable reply gets one follow-up asking for exactly one answer. The hard set is the "A"s.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from phygrasp.language.backends import complete_cached, make_backend
+from phygrasp.language.cache import ReplyCache
+from phygrasp.language.paragraph import paragraph
+from phygrasp.language.prompts import judge_messages, judge_retry_messages
+from phygrasp.language.settings import settings
+from phygrasp.rng import rng_for
+from phygrasp.schemas import SPLITS
+
+log = logging.getLogger(__name__)
+
+FRICTION_RANGE = (0.30, 0.80)  # the material table's friction range
+DENSITY_RANGE = (600.0, 21450.0)  # kg/m^3, the material table's density range (log scale)
+
+_WRAP = " \t\r\n\"'`*_()[]{}<>"
+_UNKNOWN = re.compile(r"(i\s+)?(do\s*n[o']?t|do\s+not)\s+know|not\s+sure|unsure|i'?m\s+not\s+sure", re.I)
+_PREFIX = re.compile(r"((the|my)\s+)?(final\s+)?(answer|category)(\s+is)?\s*[:=\-]?\s*", re.I)
+_LABEL = re.compile(r"([ab])(?![a-z0-9'])(.*)", re.I | re.S)
+_BREAK = re.compile(r"\s*([.,;:!?)\]\-\u2013\u2014]|\n)")
+
+
+def parse_judge_reply(reply: str | None) -> str:
+    """Map a judge reply to "A", "B", "unknown" or "unparseable", strictly.
+
+    ========================================  ==============  ===========================================
+    reply                                     parsed          why
+    ========================================  ==============  ===========================================
+    ``A``, ``a``, ``A.``, ``a.``, ``(B)``     A / B           a lone label, any case, wrapped or punctuated
+    ``Answer: B``, ``Category A``,            B / A           an answer/category prefix, then the label
+    ``The answer is B.``
+    ``A. It is made of gold.``                A               label, a break (. , ; : ! ? ) - newline),
+                                                              an explanation that names no other label
+    ``I don't know``, ``I do not know.``,     unknown         the paper's third option, whole reply only
+    ``Not sure``
+    ``Category A or B?``, ``A or B``,         unparseable     no break after the label, or the
+    ``A. But maybe B``, ``A because ...``                     explanation names the other label (capital)
+    ``Apple``, ``Answer: C``, empty           unparseable     no label at all
+    ========================================  ==============  ===========================================
+
+    Unlike the authors' check (any capital "A" anywhere counted as A), "Category A or B?" is not A.
+    """
+    text = (reply or "").strip(_WRAP + ".!")
+    if _UNKNOWN.fullmatch(text):
+        return "unknown"
+    prefix = _PREFIX.match(text)
+    if prefix and prefix.end() > 0:
+        text = text[prefix.end():].strip(_WRAP)
+    label = _LABEL.fullmatch(text)
+    if not label:
+        return "unparseable"
+    answer, rest = label.group(1).upper(), label.group(2)
+    if rest.strip(_WRAP + ".!"):
+        other = "B" if answer == "A" else "A"
+        if not _BREAK.match(rest) or re.search(rf"(?<![A-Za-z]){other}(?![A-Za-z])", rest):
+            return "unparseable"
+    return answer
+
+
+def hard_scores(rows: list[Mapping], common_materials: set[str]) -> np.ndarray:
+    """The rules judge's score in [0, 1] per instance: the mean of five cues, each in [0, 1].
+
+    1. uncommon material: share of parts whose material is not in ``common_materials``;
+    2. higher friction: mean part friction, linear over :data:`FRICTION_RANGE`;
+    3. heavier: bulk density (mass / total volume), log-linear over :data:`DENSITY_RANGE`;
+    4. fragile: (5 - the most fragile part's level) / 4;
+    5. specific guidance: 1 - entropy / log(n_parts) of the grasp probabilities (0 without them).
+    """
+    cues = np.zeros((len(rows), 5))
+    for i, r in enumerate(rows):
+        density = np.asarray(r["part_density"], dtype=float)
+        mass = np.asarray(r["part_mass"], dtype=float)
+        pref = np.asarray(r["part_preference"], dtype=float)
+        cues[i, 0] = np.mean([m not in common_materials for m in r["part_material"]])
+        cues[i, 1] = (np.mean(r["part_friction"]) - FRICTION_RANGE[0]) / (FRICTION_RANGE[1] - FRICTION_RANGE[0])
+        volume = np.sum(mass / density)
+        bulk = mass.sum() / volume if volume > 0 else density.mean()
+        cues[i, 2] = np.log(bulk / DENSITY_RANGE[0]) / np.log(DENSITY_RANGE[1] / DENSITY_RANGE[0])
+        cues[i, 3] = (5 - min(r["part_fragility"])) / 4
+        if r["has_preference"] and pref.size > 1:
+            p = pref[pref > 0] / pref.sum()
+            cues[i, 4] = 1 + np.sum(p * np.log(p)) / np.log(pref.size)
+    return np.clip(cues, 0, 1).mean(axis=1)
+
+
+def _llm_judge(descriptions: list[str], s: dict, cache_dir: Path | None):
+    """(answers, final replies) from the configured LLM, with one retry per unparseable reply."""
+    backend = make_backend(s["hard_set"]["backend"], s)
+    cache, tokens = ReplyCache(cache_dir), s["hard_set"]["max_new_tokens"]
+    first = [judge_messages(d) for d in descriptions]
+    replies = complete_cached(backend, first, tokens, cache)
+    answers = [parse_judge_reply(r.text) if r.status == "ok" else "failed" for r in replies]
+    again = [i for i, a in enumerate(answers) if a == "unparseable"]
+    if again:
+        log.info("%d unparseable judge replies; asking once more", len(again))
+        retry = complete_cached(backend, [judge_retry_messages(first[i], replies[i].text) for i in again], tokens, cache)
+        for i, r in zip(again, retry):
+            replies[i] = r
+            answers[i] = parse_judge_reply(r.text) if r.status == "ok" else "failed"
+    return answers, [r.text if r.status == "ok" else r.status for r in replies], backend.backend
+
+
+def judge_hard_set(splits: pa.Table, language: pa.Table, instances: pa.Table, cfg: dict, seed: int,
+                   cache_dir: Path | None) -> pa.Table:
+    """``splits`` (from :func:`split_instances`) with the test set judged and ``hard`` set.
+
+    ``language``: LANGUAGE rows (the summaries judged by LLM backends); ``instances``: INSTANCES
+    rows (the rules judge's physics, and paragraphs for instances without a usable summary).
+    """
+    s = settings(cfg)
+    kind = s["hard_set"]["backend"]
+    out = splits.select(SPLITS.names).to_pydict()
+    test = [i for i, split in enumerate(out["split"]) if split == "test"]
+    test_ids = [out["instance_id"][i] for i in test]
+    by_id = {r["instance_id"]: r for r in instances.to_pylist()}
+    missing = [t for t in test_ids if t not in by_id]
+    if missing:
+        raise ValueError(f"{len(missing)} test instances absent from the instances table, e.g. {missing[0]}")
+    rows = [by_id[t] for t in test_ids]
+    if kind == "rules":
+        scores = hard_scores(rows, set(s["hard_set"]["common_materials"]))
+        ties = np.array([rng_for(seed, "language", "judge", t).random() for t in test_ids])
+        n_hard = int(round(s["hard_set"]["fraction"] * len(test)))
+        hard = np.zeros(len(test), dtype=bool)
+        hard[np.lexsort((ties, -scores))[:n_hard]] = True
+        answers = ["A" if h else "B" for h in hard]
+        replies, judged_scores = [None] * len(test), scores.tolist()
+    else:
+        summaries = {i: (sm, st) for i, sm, st in zip(*(language.column(c).to_pylist()
+                                                        for c in ("instance_id", "summary", "status")))}
+        descriptions = []
+        for t, row in zip(test_ids, rows):
+            summary, status = summaries.get(t, (None, "missing"))
+            descriptions.append(summary if status == "ok" and summary else paragraph(row))
+        answers, replies, kind = _llm_judge(descriptions, s, cache_dir)
+        hard = np.array([a == "A" for a in answers], dtype=bool)
+        judged_scores = [None] * len(test)
+    for j, i in enumerate(test):
+        out["hard"][i] = bool(hard[j])
+        out["judge_answer"][i] = answers[j]
+        out["judge_backend"][i] = kind
+        out["judge_score"][i] = judged_scores[j]
+        out["judge_reply"][i] = replies[j]
+    counts = {a: answers.count(a) for a in sorted(set(answers))}
+    log.info("judged %d test instances with %s: %s; hard set %d", len(test), kind, counts, int(hard.sum()))
+    return pa.table(out, schema=SPLITS)
