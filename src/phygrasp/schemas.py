@@ -117,3 +117,33 @@ CLOUDS = _schema(
         pa.field("part_index", pa.list_(pa.int16()), nullable=False),  # (n_points,), index into part_names
     ],
 )
+
+# --- language: paragraphs and summaries (per instance), splits and the hard set ------------------
+LANGUAGE = _schema(
+    "language",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("paragraph", pa.string(), nullable=False),  # deterministic input paragraph
+        pa.field("summary", pa.string()),  # null when the backend failed for this instance
+        pa.field("backend", pa.string(), nullable=False),  # rules | local | openai
+        pa.field("model", pa.string(), nullable=False),  # model name ("rules/1" for rules)
+        pa.field("prompt_hash", pa.string(), nullable=False),  # sha256 of the summary prompt messages
+        pa.field("status", pa.string(), nullable=False),  # "ok" | "failed: <why>"
+    ],
+)
+
+SPLITS = _schema(
+    "splits",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("split", pa.string(), nullable=False),  # train | val | test
+        pa.field("hard", pa.bool_(), nullable=False),  # in the hard set (test rows only)
+        pa.field("judge_answer", pa.string()),  # A | B | unknown | unparseable | failed; null off test
+        pa.field("judge_backend", pa.string()),  # rules | local | openai; null off test
+        pa.field("judge_score", pa.float64()),  # rules backend: the five-cue score in [0, 1]
+        pa.field("judge_reply", pa.string()),  # LLM backends: the raw final reply, or the failure
+    ],
+)
