@@ -1,0 +1,427 @@
+"""PointNeXt-S vision features: model building, pretraining on our own labels, extraction.
+
+Two official openpoints models (built through ``phygrasp.features._openpoints``):
+- segmentation (``BaseSeg`` = PointNeXt-S encoder + ``PointNextDecoder`` + ``SegHead``), input
+  xyz + normal + height (7 channels), width 64; the LOCAL feature is the decoder's 64-d per-point
+  output (before the head);
+- classifier (``BaseCls`` = PointNeXt-S encoder + ``ClsHead``), input xyz, width 64; the GLOBAL
+  feature is the encoder's pooled output (``forward_cls_feat``; 1024-d at width 64, as the paper).
+
+The paper's ShapeNetPart / ModelNet40 checkpoints cannot be downloaded here, so by default both are
+trained on the training split: the segmenter on a global part vocabulary of (category, part_name)
+pairs (like ShapeNetPart's 50 labels), the classifier on object categories. Official checkpoints
+(``cfg["seg_checkpoint"]``/``cfg["cls_checkpoint"]``, with the matching ``seg_model``/``cls_model``)
+replace that training.
+
+Input normalisation (both models, as openpoints' PointCloudCenterAndNormalize): centre on the
+mean, scale to a unit max radius; height = z - min z of the normalised cloud (z is up here).
+Every forward pass sees ``points_per_pass`` points. Extraction splits each cloud into disjoint
+random subsets of that size (the last padded with repeats) so every point gets a local feature at
+the density the network was trained on; the global feature is the mean of the subsets' pooled
+encoder features.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import logging
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import torch
+import torch.nn.functional as F
+
+from phygrasp.features._openpoints import AttrDict, openpoints_models
+from phygrasp.rng import rng_for
+
+log = logging.getLogger(__name__)
+
+
+def _encoder(width: int, in_channels: int, strides: list[int], sa_layers: int, radius: float, radius_scaling: float) -> dict:
+    return {
+        "NAME": "PointNextEncoder",
+        "blocks": [1] * len(strides),
+        "strides": strides,
+        "width": width,
+        "in_channels": in_channels,
+        "sa_layers": sa_layers,
+        "sa_use_res": True,
+        "radius": radius,
+        "radius_scaling": radius_scaling,
+        "nsample": 32,
+        "expansion": 4,
+        "aggr_args": {"feature_type": "dp_fj", "reduction": "max"},
+        "group_args": {"NAME": "ballquery", "normalize_dp": True},
+        "conv_args": {"order": "conv-norm-act"},
+        "act_args": {"act": "relu"},
+        "norm_args": {"norm": "bn"},
+    }
+
+
+# openpoints' cfgs/shapenetpart/pointnext-s.yaml with width 64 and an unconditioned decoder, and
+# cfgs/modelnet40ply2048/pointnext-s.yaml with width 64 (-> 1024-d pooled feature).
+SEG_MODEL = {
+    "NAME": "BaseSeg",
+    "encoder_args": _encoder(64, 7, [1, 2, 2, 2, 2], 3, 0.1, 2.5),
+    "decoder_args": {"NAME": "PointNextDecoder"},
+    "cls_args": {"NAME": "SegHead", "num_classes": None, "in_channels": None, "norm_args": {"norm": "bn"}},
+}
+CLS_MODEL = {
+    "NAME": "BaseCls",
+    "encoder_args": _encoder(64, 3, [1, 2, 2, 2, 2, 1], 2, 0.15, 1.5),
+    "cls_args": {"NAME": "ClsHead", "num_classes": None, "mlps": [512, 256], "norm_args": {"norm": "bn1d"}},
+}
+
+DEFAULTS = {
+    "seg_model": SEG_MODEL,
+    "cls_model": CLS_MODEL,
+    "seg_checkpoint": None,  # official openpoints .pth: skips segmenter pretraining
+    "cls_checkpoint": None,  # official openpoints .pth: skips classifier pretraining
+    "points_per_pass": 512,
+    "epochs": 3,
+    "batch_size": 16,
+    "lr": 1e-3,
+    "weight_decay": 1e-4,
+    "scale_range": [0.8, 1.2],  # anisotropic random scaling (training augmentation)
+    "jitter_sigma": 0.001,
+    "jitter_clip": 0.005,
+    "extract_batch_size": 16,
+    "threads": 2,
+}
+
+
+def resolve_cfg(cfg: dict | None) -> dict:
+    """``cfg`` over ``DEFAULTS`` (model dicts replaced whole when given)."""
+    out = copy.deepcopy(DEFAULTS)
+    out.update(copy.deepcopy(cfg or {}))
+    return out
+
+
+# --- data ------------------------------------------------------------------------------------
+
+
+def clouds_arrays(clouds: pa.Table) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """object_ids, xyz (n, P, 3) float32, normals (n, P, 3) float32, part_index (n, P) int64
+    from a CLOUDS table (every cloud must have the same point count)."""
+    n = clouds.num_rows
+    ids = clouds.column("object_id").to_pylist()
+
+    def vec3(name):
+        flat = clouds.column(name).combine_chunks().flatten().flatten()
+        return np.asarray(flat, dtype=np.float32).reshape(n, -1, 3)
+
+    part = np.asarray(clouds.column("part_index").combine_chunks().flatten(), dtype=np.int64).reshape(n, -1)
+    return ids, vec3("xyz"), vec3("normals"), part
+
+
+def normalise(xyz: np.ndarray) -> np.ndarray:
+    """Centre each cloud (…, P, 3) on its mean and scale it to unit max radius."""
+    centred = xyz - xyz.mean(axis=-2, keepdims=True)
+    radius = np.linalg.norm(centred, axis=-1).max(axis=-1)[..., None, None]
+    return (centred / np.maximum(radius, 1e-9)).astype(np.float32)
+
+
+def model_inputs(xyz: np.ndarray, normals: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """pos (B, P, 3), segmenter features (B, 7, P) = xyz, normal, height, classifier features (B, 3, P)."""
+    pos = normalise(xyz)
+    height = pos[..., 2:3] - pos[..., 2:3].min(axis=-2, keepdims=True)
+    seg_x = np.concatenate([pos, normals.astype(np.float32), height], axis=-1)
+    pos_t = torch.from_numpy(np.ascontiguousarray(pos))
+    return pos_t, torch.from_numpy(np.ascontiguousarray(seg_x.transpose(0, 2, 1))), pos_t.transpose(1, 2).contiguous()
+
+
+def part_vocabulary(labels: pd.DataFrame) -> list[tuple[str, str]]:
+    """Sorted global part labels: every (category, part_name) pair of the objects in ``labels``."""
+    pairs = {(c, p) for c, names in zip(labels["category"], labels["part_names"]) for p in names}
+    return sorted(pairs)
+
+
+def point_labels(labels: pd.DataFrame, object_ids: list[str], part_index: np.ndarray, vocab: list[tuple[str, str]]) -> np.ndarray:
+    """(n, P) global part label of every point (vocabulary index of its (category, part_name))."""
+    where = {pair: i for i, pair in enumerate(vocab)}
+    rows = labels.set_index("object_id").loc[object_ids]
+    out = np.empty_like(part_index)
+    for k, (cat, names) in enumerate(zip(rows["category"], rows["part_names"])):
+        lookup = np.array([where[(cat, p)] for p in names], dtype=np.int64)
+        out[k] = lookup[part_index[k]]
+    return out
+
+
+# --- models ----------------------------------------------------------------------------------
+
+
+def build_model(model_cfg: dict, num_classes: int) -> torch.nn.Module:
+    """An openpoints model from an openpoints-style config dict with the head's class count set."""
+    cfg = AttrDict(copy.deepcopy(model_cfg))
+    cfg.cls_args.num_classes = int(num_classes)
+    return openpoints_models().build_model_from_cfg(cfg)
+
+
+def local_features(model: torch.nn.Module, pos: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """The segmenter's per-point decoder features (B, C, P), i.e. its forward without the head."""
+    p, f = model.encoder.forward_seg_feat(pos, x)
+    return model.decoder(p, f).squeeze(-1)
+
+
+def global_features(model: torch.nn.Module, pos: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """The classifier's pooled encoder feature (B, D_g)."""
+    return model.encoder.forward_cls_feat(pos, x)
+
+
+def load_official(model: torch.nn.Module, path: str | Path) -> None:
+    """Load an official openpoints checkpoint (``{"model": state_dict}`` or a bare state dict,
+    possibly with DataParallel ``module.`` prefixes) without unpickling code. Encoder and decoder
+    weights must all match; the task head may differ (it is not used for features)."""
+    ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    state = ckpt.get("model", ckpt.get("state_dict", ckpt))
+    state = {k.removeprefix("module."): v for k, v in state.items()}
+    own = model.state_dict()
+    usable = {k: v for k, v in state.items() if k in own and own[k].shape == v.shape}
+    needed = [k for k in own if k.split(".")[0] in ("encoder", "decoder")]
+    missing = [k for k in needed if k not in usable]
+    if missing:
+        raise ValueError(f"{path}: checkpoint does not fit the configured model; missing/mismatched {missing[:5]} (+{max(0, len(missing) - 5)})")
+    model.load_state_dict(usable, strict=False)
+
+
+# --- pretraining -----------------------------------------------------------------------------
+
+
+def _augment(xyz: np.ndarray, normals: np.ndarray, rng: np.random.Generator, cfg: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Anisotropic scaling (normals transformed by the inverse, renormalised) and clipped jitter."""
+    lo, hi = cfg["scale_range"]
+    s = rng.uniform(lo, hi, size=(xyz.shape[0], 1, 3)).astype(np.float32)
+    jitter = np.clip(rng.normal(0.0, cfg["jitter_sigma"], size=xyz.shape), -cfg["jitter_clip"], cfg["jitter_clip"])
+    n = normals / s
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-9)
+    return (xyz * s + jitter * np.abs(xyz).max()).astype(np.float32), n.astype(np.float32)
+
+
+def _subsets(n_points: int, per_pass: int, rng: np.random.Generator) -> np.ndarray:
+    """(ceil(n/per_pass), per_pass) disjoint random index subsets covering all points (last padded)."""
+    order = rng.permutation(n_points)
+    n_sub = -(-n_points // per_pass)
+    pad = n_sub * per_pass - n_points
+    return np.concatenate([order, order[:pad]]).reshape(n_sub, per_pass)
+
+
+def seg_miou(pred: np.ndarray, gt: np.ndarray, categories: list[str], vocab: list[tuple[str, str]]) -> dict:
+    """ShapeNetPart-style part mIoU: per object, IoU of each part label of its category (1 when a
+    part is absent from both prediction and truth), averaged; then the mean over objects of each
+    category, and the mean of those (``cat_miou``) and over all objects (``ins_miou``)."""
+    by_cat: dict[str, list[float]] = {}
+    for k, cat in enumerate(categories):
+        ious = []
+        for lab in [i for i, (c, _) in enumerate(vocab) if c == cat]:
+            inter = np.sum((pred[k] == lab) & (gt[k] == lab))
+            union = np.sum((pred[k] == lab) | (gt[k] == lab))
+            ious.append(1.0 if union == 0 else inter / union)
+        by_cat.setdefault(cat, []).append(float(np.mean(ious)))
+    per_cat = {c: float(np.mean(v)) for c, v in by_cat.items()}
+    return {
+        "cat_miou": float(np.mean(list(per_cat.values()))) if per_cat else float("nan"),
+        "ins_miou": float(np.mean([x for v in by_cat.values() for x in v])) if by_cat else float("nan"),
+        "per_category_miou": per_cat,
+    }
+
+
+class _Deterministic:
+    """Seeded, deterministic torch within a block; restores the global settings afterwards."""
+
+    def __init__(self, seed: int, threads: int):
+        self.seed, self.threads = seed, threads
+
+    def __enter__(self):
+        self.saved = (torch.are_deterministic_algorithms_enabled(), torch.get_num_threads(), torch.random.get_rng_state())
+        torch.use_deterministic_algorithms(True)
+        torch.set_num_threads(self.threads)
+        torch.manual_seed(self.seed)
+        return self
+
+    def __exit__(self, *exc):
+        det, threads, state = self.saved
+        torch.use_deterministic_algorithms(det)
+        torch.set_num_threads(threads)
+        torch.random.set_rng_state(state)
+
+
+def _train(model, kind: str, data: dict, targets: np.ndarray, cfg: dict, seed: int, log_metric, seg_mask: torch.Tensor | None) -> list[float]:
+    """Train ``model`` (``kind`` 'seg' or 'cls') for ``cfg['epochs']``; returns the epoch losses."""
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
+    n = len(data["ids"])
+    steps = cfg["epochs"] * -(-n // cfg["batch_size"])
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
+    per_pass, losses, step = cfg["points_per_pass"], [], 0
+    for epoch in range(cfg["epochs"]):
+        model.train()
+        t0 = time.perf_counter()
+        order = rng_for(seed, "pretrain_vision", kind, "order", epoch).permutation(n)
+        total = 0.0
+        for start in range(0, n, cfg["batch_size"]):
+            batch = order[start : start + cfg["batch_size"]]
+            if len(batch) < 2:  # BatchNorm needs two samples
+                continue
+            picks, xyz, nrm = [], [], []
+            for k in batch:
+                rng = rng_for(seed, "pretrain_vision", kind, epoch, data["ids"][k])
+                sel = rng.choice(data["xyz"].shape[1], per_pass, replace=False)
+                a, b = _augment(data["xyz"][k : k + 1, sel], data["normals"][k : k + 1, sel], rng, cfg)
+                picks.append(sel), xyz.append(a), nrm.append(b)
+            pos, seg_x, cls_x = model_inputs(np.concatenate(xyz), np.concatenate(nrm))
+            if kind == "seg":
+                logits = model(AttrDict(pos=pos, x=seg_x))
+                logits = logits.masked_fill(~seg_mask[batch], -1e4) if seg_mask is not None else logits
+                y = torch.from_numpy(np.stack([targets[k][s] for k, s in zip(batch, picks)]))
+            else:
+                logits = model(AttrDict(pos=pos, x=cls_x))
+                y = torch.from_numpy(targets[batch])
+            loss = F.cross_entropy(logits, y)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            step += 1
+            total += float(loss) * len(batch)
+        losses.append(total / n)
+        log.info("pretrain %s epoch %d loss %.4f (%.1f s)", kind, epoch, losses[-1], time.perf_counter() - t0)
+        if log_metric is not None:
+            log_metric(f"pretrain_{kind}_loss", losses[-1], epoch)
+            log_metric(f"pretrain_{kind}_epoch_s", time.perf_counter() - t0, epoch)
+    return losses
+
+
+def _category_mask(categories: list[str], vocab: list[tuple[str, str]]) -> torch.Tensor:
+    """(n, L, 1) True where part label L belongs to the object's category (ShapeNetPart practice:
+    the category is known, predictions are restricted to its parts)."""
+    cats = np.array([c for c, _ in vocab])
+    return torch.from_numpy(np.stack([cats == c for c in categories]))[:, :, None]
+
+
+def pretrain_vision(clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int, out_dir: Path, log_metric: Callable | None = None) -> dict:
+    """Train the segmenter on part labels and the classifier on categories using the TRAIN split
+    only, evaluate on the test split, and write ``seg.safetensors``, ``cls.safetensors`` and
+    ``vision_config.json`` to ``out_dir``. Models with an official checkpoint are loaded instead
+    of trained. ``labels`` needs object_id, category, split, part_names. Returns the metrics."""
+    from safetensors.torch import save_file
+
+    cfg = resolve_cfg(cfg)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ids, xyz, normals, part = clouds_arrays(clouds)
+    labels = labels.set_index("object_id").loc[ids].reset_index()
+    vocab = part_vocabulary(labels)
+    categories = sorted(labels["category"].unique())
+    cat_index = {c: i for i, c in enumerate(categories)}
+    y_part = point_labels(labels, ids, part, vocab)
+    y_cat = labels["category"].map(cat_index).to_numpy(np.int64)
+    train = np.flatnonzero(labels["split"].to_numpy() == "train")
+    test = np.flatnonzero(labels["split"].to_numpy() == "test")
+    metrics: dict = {"n_train": int(len(train)), "n_test": int(len(test)), "n_part_labels": len(vocab), "n_categories": len(categories)}
+
+    def subset(idx):
+        return {"ids": [ids[i] for i in idx], "xyz": xyz[idx], "normals": normals[idx]}
+
+    with _Deterministic(seed, cfg["threads"]):
+        seg = build_model(cfg["seg_model"], len(vocab))
+        cls = build_model(cfg["cls_model"], len(categories))
+        for kind, model, ckpt, targets in (("seg", seg, cfg["seg_checkpoint"], y_part), ("cls", cls, cfg["cls_checkpoint"], y_cat)):
+            if ckpt:
+                load_official(model, ckpt)
+                metrics[f"{kind}_source"] = str(ckpt)
+                continue
+            t0 = time.perf_counter()
+            mask = _category_mask([labels["category"][i] for i in train], vocab) if kind == "seg" else None
+            losses = _train(model, kind, subset(train), targets[train], cfg, seed, log_metric, mask)
+            metrics.update({f"{kind}_source": "pretrained", f"{kind}_train_s": time.perf_counter() - t0, f"{kind}_loss_first": losses[0] if losses else float("nan"), f"{kind}_loss_last": losses[-1] if losses else float("nan")})
+            metrics[f"{kind}_epoch_s"] = metrics[f"{kind}_train_s"] / max(1, cfg["epochs"])
+        if len(test):
+            metrics.update(_evaluate(seg, cls, subset(test), y_part[test], y_cat[test], [labels["category"][i] for i in test], vocab, cfg, seed))
+    save_file({k: v.contiguous() for k, v in seg.state_dict().items()}, str(out_dir / "seg.safetensors"))
+    save_file({k: v.contiguous() for k, v in cls.state_dict().items()}, str(out_dir / "cls.safetensors"))
+    meta = {"seg_model": cfg["seg_model"], "cls_model": cfg["cls_model"], "part_vocabulary": vocab, "categories": categories, "points_per_pass": cfg["points_per_pass"], "seed": seed, "metrics": {k: v for k, v in metrics.items() if k != "per_category_miou"}}
+    (out_dir / "vision_config.json").write_text(json.dumps(meta, indent=1))
+    if log_metric is not None:
+        for key in ("seg_cat_miou", "seg_ins_miou", "cls_accuracy"):
+            if key in metrics:
+                log_metric(key, metrics[key], cfg["epochs"])
+    return metrics
+
+
+@torch.no_grad()
+def _evaluate(seg, cls, data: dict, y_part: np.ndarray, y_cat: np.ndarray, categories: list[str], vocab, cfg: dict, seed: int) -> dict:
+    """Test-split part mIoU (category-restricted argmax over every point) and category accuracy."""
+    seg.eval(), cls.eval()
+    mask = _category_mask(categories, vocab)
+    preds, cat_pred = np.empty_like(y_part), np.empty(len(y_cat), np.int64)
+    for k, oid in enumerate(data["ids"]):
+        subsets = _subsets(data["xyz"].shape[1], cfg["points_per_pass"], rng_for(seed, "extract_vision", oid))
+        pos, seg_x, cls_x = model_inputs(data["xyz"][k][subsets], data["normals"][k][subsets])
+        logits = seg(AttrDict(pos=pos, x=seg_x)).masked_fill(~mask[k : k + 1], -1e4)
+        preds[k, subsets.reshape(-1)] = logits.argmax(1).reshape(-1).numpy()
+        cat_pred[k] = int(cls(AttrDict(pos=pos, x=cls_x)).softmax(-1).mean(0).argmax())
+    out = {f"seg_{k}": v for k, v in seg_miou(preds, y_part, categories, vocab).items()}
+    out["cls_accuracy"] = float(np.mean(cat_pred == y_cat))
+    return out
+
+
+# --- extraction ------------------------------------------------------------------------------
+
+
+def load_vision(checkpoint_dir: Path | None, cfg: dict) -> tuple[torch.nn.Module, torch.nn.Module, dict]:
+    """Segmenter and classifier in eval mode from ``pretrain_vision``'s output folder, or, when
+    ``checkpoint_dir`` is None, from the official checkpoints named in ``cfg``."""
+    from safetensors.torch import load_file
+
+    cfg = resolve_cfg(cfg)
+    if checkpoint_dir is None:
+        if not (cfg["seg_checkpoint"] and cfg["cls_checkpoint"]):
+            raise ValueError("extract_vision: no checkpoint_dir and no seg_checkpoint/cls_checkpoint in the config")
+        meta = {"seg_model": cfg["seg_model"], "cls_model": cfg["cls_model"], "points_per_pass": cfg["points_per_pass"]}
+        models = []
+        for kind in ("seg", "cls"):
+            state = torch.load(cfg[f"{kind}_checkpoint"], map_location="cpu", weights_only=True)
+            state = state.get("model", state.get("state_dict", state))
+            head = [v for k, v in state.items() if k.endswith("weight") and ("head" in k or "prediction" in k)]
+            model = build_model(meta[f"{kind}_model"], head[-1].shape[0] if head else 2)
+            load_official(model, cfg[f"{kind}_checkpoint"])
+            models.append(model.eval())
+        return models[0], models[1], meta
+    checkpoint_dir = Path(checkpoint_dir)
+    meta = json.loads((checkpoint_dir / "vision_config.json").read_text())
+    seg = build_model(meta["seg_model"], len(meta["part_vocabulary"]))
+    cls = build_model(meta["cls_model"], len(meta["categories"]))
+    seg.load_state_dict(load_file(str(checkpoint_dir / "seg.safetensors")))
+    cls.load_state_dict(load_file(str(checkpoint_dir / "cls.safetensors")))
+    return seg.eval(), cls.eval(), meta
+
+
+@torch.no_grad()
+def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, seed: int = 0) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Per-object features: global (n, D_g) float32, local (n, P, C_local) float16, object_ids.
+    Deterministic: the point subsets are keyed on (seed, object_id)."""
+    cfg = resolve_cfg(cfg)
+    seg, cls, meta = load_vision(checkpoint_dir, cfg)
+    ids, xyz, normals, _ = clouds_arrays(clouds)
+    per_pass = int(meta["points_per_pass"])
+    glob, local = [], np.empty((len(ids), xyz.shape[1], seg.decoder.out_channels), np.float16)
+    with _Deterministic(seed, cfg["threads"]):
+        step = max(1, cfg["extract_batch_size"] * per_pass // xyz.shape[1])
+        for s in range(0, len(ids), step):
+            subsets = [_subsets(xyz.shape[1], per_pass, rng_for(seed, "extract_vision", oid)) for oid in ids[s : s + step]]
+            sel_xyz = np.concatenate([xyz[s + k][sub] for k, sub in enumerate(subsets)])
+            sel_nrm = np.concatenate([normals[s + k][sub] for k, sub in enumerate(subsets)])
+            pos, seg_x, cls_x = model_inputs(sel_xyz, sel_nrm)
+            f_loc = local_features(seg, pos, seg_x).transpose(1, 2).numpy()  # (passes, per_pass, C)
+            f_glob = global_features(cls, pos, cls_x).numpy()
+            row = 0
+            for k, sub in enumerate(subsets):
+                m = len(sub)
+                local[s + k, sub.reshape(-1)] = f_loc[row : row + m].reshape(-1, f_loc.shape[-1])
+                glob.append(f_glob[row : row + m].mean(0))
+                row += m
+    return np.stack(glob).astype(np.float32), local, ids
