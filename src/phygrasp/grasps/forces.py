@@ -163,12 +163,10 @@ class ForceChecker:
         self.problems = {kind: self._pattern(kind) for kind in ("squeeze", "fragility")}
 
     def _pattern(self, kind: str) -> _Problem:
-        """The structural nonzeros of a problem, from generic (random) data."""
-        rng = np.random.default_rng(0)
-        p, n = rng.normal(size=(2, 3)), rng.normal(size=(2, 3))
-        n /= np.linalg.norm(n, axis=1, keepdims=True)
-        G, axial = grasp_maps(p[:1], n[:1], p[1:], n[1:], rng.normal(size=3), n[1:])
-        A, cones = _assemble(kind, G, axial, rng.random((1, 2)) + 0.1, rng.random((1, 2)) + 0.1, rng.random((1, 2)) + 0.1, self.K)
+        """The sparsity pattern of a problem: every entry any candidate can make nonzero (the grasp
+        map and axial row are taken dense; entries that happen to vanish stay explicit zeros)."""
+        one = np.ones((1, 2))
+        A, cones = _assemble(kind, np.ones((1, 6, 8)), np.ones((1, 8)), one, one, one, self.K)
         cols, rows = np.nonzero(A[0].T != 0)  # column-major = CSC order
         return _Problem(rows=rows, cols=cols, shape=A.shape[1:], cones=cones)
 
