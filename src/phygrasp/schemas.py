@@ -147,3 +147,25 @@ SPLITS = _schema(
         pa.field("judge_reply", pa.string()),  # LLM backends: the raw final reply, or the failure
     ],
 )
+
+# --- features: frozen-encoder features (vision per object, language per instance) ---------------
+VISION_FEATURES = _schema(
+    "vision_features",
+    1,
+    [
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("global", pa.list_(pa.float32()), nullable=False),  # (D_g,) pooled classifier-encoder feature
+        # (n_points, D_l) per-point segmenter-decoder features, rows aligned with the CLOUDS row's xyz
+        pa.field("local", pa.list_(pa.list_(pa.float16())), nullable=False),
+    ],
+)
+
+# metadata also carries phygrasp.model, phygrasp.layer, phygrasp.pooling (see phygrasp.features.language)
+LANGUAGE_FEATURES = _schema(
+    "language_features",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("feature", pa.list_(pa.float32()), nullable=False),  # (D_l,) pooled LM hidden state
+    ],
+)
