@@ -1,0 +1,187 @@
+"""One grasp trial in PyBullet, and ``simulate_pairs`` over the pairs of one instance.
+
+Protocol (times from config, PyBullet DIRECT, fixed step, fresh world per trial so a trial's result
+never depends on the trials before it):
+
+1. Refuse a pair wider than the gripper's opening (``too_wide``) or narrower than its closed width
+   (``too_narrow``) without simulating.
+2. Build the object (world frame = object frame) and the gripper with its pads on the pair axis,
+   ``clearance`` outside the contacts. Pads overlapping the object here -> ``collision_on_approach``.
+3. Close (``close_time``) with gravity off: the object floats in place, as if on a support that is
+   taken away once the squeeze is established; there is no table at any time.
+4. Gravity on; settle (``settle_time``); lift the palm ``lift_height`` along a smooth cosine profile
+   (``lift_time``); hold (``hold_time``); optionally shake vertically (``shake_*``).
+5. Every step the contact normal forces between each pad and each part are summed (one finger's
+   push on one part, over its manifold points); a part's peak load is the largest such push over
+   fingers and steps, the per-contact |f_n| the labeller bounds. A part whose peak exceeds its ``part_max_force``
+   -> ``broke``. The object's COM and orientation are tracked in the palm frame; moving more than
+   ``max_slip`` or turning more than ``max_rotation_deg`` from the start -> ``slipped``.
+   Both checks end the trial early (neither can be undone).
+6. Otherwise ``success``. Exceptions or non-finite states -> ``sim_error``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+import pybullet as pb
+import trimesh
+
+from phygrasp.gripper import Gripper
+from phygrasp.simulation.decomposition import convex_parts
+from phygrasp.simulation.gripper_sim import build_gripper, hold_lift, palm_pose, squeeze
+from phygrasp.simulation.scene import PartInertials, build_object, part_inertials
+
+log = logging.getLogger(__name__)
+
+REASONS = ("success", "slipped", "broke", "collision_on_approach", "too_wide", "too_narrow", "sim_error")
+
+DEFAULTS = {
+    "time_step": 1.0 / 240.0,  # s
+    "solver_iterations": 150,
+    "gravity": 9.81,  # m/s^2
+    "clearance": 0.003,  # m, gap between each pad and its contact before closing
+    "approach_tolerance": 0.0005,  # m, pad-object overlap at the start pose that counts as collision
+    "close_speed": 0.03,  # m/s, finger closing speed before contact
+    "close_time": 0.2,  # s
+    "settle_time": 0.25,  # s
+    "lift_height": 0.1,  # m
+    "lift_time": 1.0,  # s
+    "hold_time": 0.5,  # s
+    "shake_amplitude": 0.0,  # m, vertical
+    "shake_frequency": 2.0,  # Hz
+    "shake_time": 0.0,  # s (0: no shake)
+    "max_slip": 0.01,  # m, COM displacement relative to the palm that counts as slipped
+    "max_rotation_deg": 15.0,  # deg, rotation relative to the palm that counts as slipped
+    "finger_mass": 0.05,  # kg per finger
+}
+CHECK_EVERY = 4  # steps between slip checks
+
+
+def options(cfg: Mapping) -> dict:
+    """Trial settings from a simulation config (defaults for missing keys)."""
+    return {k: type(v)(cfg.get(k, v)) for k, v in DEFAULTS.items()}
+
+
+def _object_pose(client: int, body: int, local: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """World position and rotation of the object frame (PyBullet reports the base's inertial frame)."""
+    p, q = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+    r = np.asarray(pb.getMatrixFromQuaternion(q)).reshape(3, 3) @ local[1].T
+    return np.asarray(p) - r @ local[0], r
+
+
+def _lift_profile(opts: dict) -> list[tuple[float, float]]:
+    """(height, velocity) targets for every step after the close: settle, lift, hold, shake."""
+    dt, h = opts["time_step"], opts["lift_height"]
+    n_lift = max(1, round(opts["lift_time"] / dt))
+    s = np.arange(1, n_lift + 1) / n_lift
+    lift = [(h * (1 - np.cos(np.pi * x)) / 2, h * np.pi / (2 * opts["lift_time"]) * np.sin(np.pi * x)) for x in s]
+    settle = [(0.0, 0.0)] * round(opts["settle_time"] / dt)
+    hold = [(h, 0.0)] * round(opts["hold_time"] / dt)
+    t = np.arange(1, round(opts["shake_time"] / dt) + 1) * dt
+    w, a = 2 * np.pi * opts["shake_frequency"], opts["shake_amplitude"]
+    shake = [(h + a * np.sin(w * x), a * w * np.cos(w * x)) for x in t]
+    return settle + lift + hold + shake
+
+
+def run_trial(client: int, hull_files: list[Path], inertials: PartInertials, instance: Mapping,
+              p1: np.ndarray, p2: np.ndarray, gripper: Gripper, opts: dict) -> dict:
+    """Simulate one grasp of the object at contacts ``p1``, ``p2`` (object frame); one result row."""
+    start = time.perf_counter()
+    n_parts = len(hull_files)
+    peak = np.zeros(n_parts)
+    result = {"success": False, "reason": "sim_error", "max_force_per_part": peak, "lift_height": 0.0}
+    width = float(np.linalg.norm(p2 - p1))
+    if width > gripper.max_width or width < gripper.min_width:
+        result["reason"] = "too_wide" if width > gripper.max_width else "too_narrow"
+        return _finish(result, start)
+    try:
+        result.update(_simulate(client, hull_files, inertials, instance, p1, p2, width, gripper, opts, peak))
+    except (pb.error, RuntimeError, ValueError, FloatingPointError) as exc:
+        log.warning("trial of %s failed in the simulator: %s", instance.get("instance_id"), exc)
+    return _finish(result, start)
+
+
+def _finish(result: dict, start: float) -> dict:
+    result["max_force_per_part"] = [float(f) for f in result["max_force_per_part"]]
+    result["duration_s"] = time.perf_counter() - start
+    return result
+
+
+def _simulate(client, hull_files, inertials, instance, p1, p2, width, gripper, opts, peak) -> dict:
+    pb.resetSimulation(physicsClientId=client)
+    pb.setPhysicsEngineParameter(fixedTimeStep=opts["time_step"], numSolverIterations=opts["solver_iterations"],
+                                 deterministicOverlappingPairs=1, physicsClientId=client)
+    pb.setGravity(0, 0, 0, physicsClientId=client)
+    obj = build_object(client, hull_files, inertials, instance["part_friction"])
+    clearance = min(opts["clearance"], (gripper.max_width - width) / 2)
+    g = build_gripper(client, gripper, p1, p2, clearance, opts["finger_mass"])
+
+    info = pb.getDynamicsInfo(obj.body, -1, physicsClientId=client)
+    pb.performCollisionDetection(physicsClientId=client)
+    overlap = pb.getClosestPoints(obj.body, g.body, 0.0, physicsClientId=client)
+    if any(c[8] + info[11] < -opts["approach_tolerance"] for c in overlap):  # info[11]: hull margin
+        return {"reason": "collision_on_approach"}
+
+    local = (np.asarray(info[3]), np.asarray(pb.getMatrixFromQuaternion(info[4])).reshape(3, 3))
+    com = np.asarray(instance["com"], float)
+    limit = np.asarray(instance["part_max_force"], float)
+    cos_max = np.cos(np.radians(opts["max_rotation_deg"]))
+
+    def relative():
+        """The object's COM and rotation in the palm frame."""
+        po, ro = _object_pose(client, obj.body, local)
+        pp, rp = palm_pose(client, g)
+        return rp.T @ (po + ro @ com - pp), rp.T @ ro, po
+
+    ref_com, ref_rot, base = relative()
+    n_close = round(opts["close_time"] / opts["time_step"])
+    n_lift = n_close + round(opts["settle_time"] / opts["time_step"])  # first step of the lift
+    profile = [None] * n_close + _lift_profile(opts)
+    squeeze(client, g, gripper, opts["close_speed"])
+    for step, target in enumerate(profile):
+        if step == n_close:
+            pb.setGravity(0, 0, -opts["gravity"], physicsClientId=client)
+        if step == n_lift:
+            base = relative()[2]
+        if target is not None:
+            hold_lift(client, g, *target)
+        pb.stepSimulation(physicsClientId=client)
+        load = np.zeros((len(peak), 3))  # per part, per gripper link (fingers are links 1 and 2)
+        for c in pb.getContactPoints(obj.body, g.body, physicsClientId=client):
+            load[c[3] + 1, c[4]] += c[9]
+        np.maximum(peak, load.max(1), out=peak)
+        if (peak > limit).any():
+            return {"reason": "broke"}
+        if step % CHECK_EVERY == 0 or step == len(profile) - 1:
+            rel_com, rel_rot, pos = relative()
+            if not np.isfinite(rel_com).all():
+                return {"reason": "sim_error"}
+            moved = np.linalg.norm(rel_com - ref_com) > opts["max_slip"]
+            turned = (np.trace(ref_rot.T @ rel_rot) - 1) / 2 < cos_max
+            if moved or turned:
+                return {"reason": "slipped", "lift_height": float(pos[2] - base[2])}
+    return {"success": True, "reason": "success", "lift_height": float(relative()[2][2] - base[2])}
+
+
+def simulate_pairs(parts: list[trimesh.Trimesh], instance: Mapping, pairs: np.ndarray, gripper: Gripper,
+                   cfg: Mapping, cache_dir: Path) -> list[dict]:
+    """Simulate every contact pair ``pairs`` (n, 2, 3) on one instance; one result dict per pair.
+
+    Each dict: success (bool), reason (one of ``REASONS``), max_force_per_part (N, per part, peak
+    summed pad normal force), lift_height (m the object rose from the start of the lift to the end),
+    duration_s (wall-clock seconds of the trial).
+    """
+    opts = options(cfg)
+    hull_files = convex_parts(parts, instance["object_id"], cache_dir, cfg)
+    inertials = part_inertials(parts, instance)
+    pairs = np.asarray(pairs, float).reshape(-1, 2, 3)
+    client = pb.connect(pb.DIRECT)
+    try:
+        return [run_trial(client, hull_files, inertials, instance, a, b, gripper, opts) for a, b in pairs]
+    finally:
+        pb.disconnect(physicsClientId=client)

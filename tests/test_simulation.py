@@ -1,0 +1,234 @@
+"""The PyBullet harness: friction and torsion as the analytical model has them, mass properties equal
+to the instance's, the trial protocol's outcomes, determinism, and the decomposition cache."""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+import pytest
+import trimesh
+
+from phygrasp.gripper import Gripper
+from phygrasp.materials import combine_mass_properties
+from phygrasp.simulation import REASONS, simulate_pairs
+from phygrasp.simulation import decomposition
+from phygrasp.simulation.decomposition import convex_parts
+from phygrasp.simulation.scene import body_mass_properties, build_object, part_inertials
+
+G = 9.81
+
+
+def instance_for(parts, density, mu, max_force, object_id="obj"):
+    """An instance row for ``parts`` with per-part density / friction / force limit (lists or scalars)."""
+    n = len(parts)
+    density, mu, max_force = (np.broadcast_to(np.asarray(v, float), (n,)) for v in (density, mu, max_force))
+    masses = density * np.array([m.volume for m in parts])
+    total, com, inertia = combine_mass_properties(
+        masses, np.stack([m.center_mass for m in parts]), np.stack([m.moment_inertia * d for m, d in zip(parts, density)]))
+    return {"object_id": object_id, "instance_id": f"{object_id}:0", "part_friction": mu.tolist(),
+            "part_max_force": max_force.tolist(), "part_mass": masses.tolist(), "mass": total,
+            "com": com.tolist(), "inertia": inertia.ravel().tolist()}
+
+
+def box(extents, centre=(0, 0, 0)):
+    mesh = trimesh.creation.box(extents)
+    mesh.apply_translation(centre)
+    return mesh
+
+
+def pair(x_half, y=0.0, z=0.0):
+    """Contacts on opposite x faces at (y, z), as an (1, 2, 3) array."""
+    return np.array([[[-x_half, y, z], [x_half, y, z]]])
+
+
+@pytest.fixture
+def cube():
+    return [box([0.05, 0.05, 0.05])]  # 5 cm, 0.125 kg at 1000 kg/m^3
+
+
+def run(parts, inst, pairs, tmp_path, gripper=Gripper(), **cfg):
+    return simulate_pairs(parts, inst, pairs, gripper, cfg, tmp_path)
+
+
+# --- friction and torsion: the contact model the analytical labeller assumes ------------------------
+
+def slide_distance(tmp_path, mu, tan_ratio, direction):
+    """How far a block at friction ``mu`` slides in 1 s on a ground of friction 1 under gravity
+    tilted so that tan(theta) = tan_ratio * mu, along ``direction`` (horizontal unit vector)."""
+    parts = [box([0.04, 0.04, 0.02])]
+    inst = instance_for(parts, 1000, mu, np.inf)
+    files = convex_parts(parts, "block", tmp_path, {})
+    client = pb.connect(pb.DIRECT)
+    try:
+        pb.setPhysicsEngineParameter(fixedTimeStep=1 / 240, numSolverIterations=150, physicsClientId=client)
+        ground = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[1, 1, 0.05], physicsClientId=client),
+                                    -1, [0, 0, -0.061], physicsClientId=client)
+        pb.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=client)
+        obj = build_object(client, files, part_inertials(parts, inst), inst["part_friction"])
+        pb.setGravity(0, 0, -G, physicsClientId=client)
+        for _ in range(60):  # rest on the ground first
+            pb.stepSimulation(physicsClientId=client)
+        start = np.array(pb.getBasePositionAndOrientation(obj.body, physicsClientId=client)[0])
+        theta = np.arctan(tan_ratio * mu)
+        pb.setGravity(*(G * np.sin(theta) * np.asarray(direction)), -G * np.cos(theta), physicsClientId=client)
+        for _ in range(240):
+            pb.stepSimulation(physicsClientId=client)
+        end = np.array(pb.getBasePositionAndOrientation(obj.body, physicsClientId=client)[0])
+    finally:
+        pb.disconnect(client)
+    return float(np.linalg.norm((end - start)[:2]))
+
+
+@pytest.mark.parametrize("mu", [0.2, 0.6])
+@pytest.mark.parametrize("direction", [(1.0, 0.0), (0.6, 0.8)])
+def test_effective_friction_is_the_parts_mu(tmp_path, mu, direction):
+    """Bullet multiplies frictions: a part of mu on a surface of 1.0 slips exactly at tan(theta) = mu,
+    whatever the slope direction (a cone, not a pyramid)."""
+    assert slide_distance(tmp_path, mu, 0.9, direction) < 1e-3
+    assert slide_distance(tmp_path, mu, 1.1, direction) > 0.05
+
+
+def test_torsion_matches_soft_finger_model(tmp_path):
+    """A horizontal bar pinched off its COM: gravity twists it about the pair axis with m g d, which
+    only the pads' torsional friction 2 * gamma * F resists (gamma = Gripper.torsion_coefficient)."""
+    parts = [box([0.05, 0.2, 0.05])]
+    inst = instance_for(parts, 2000, 0.5, np.inf)  # 1 kg; translation holds easily (2 mu F = 20 N)
+    gripper = Gripper(grip_force=20.0, contact_radius=0.01)
+    d_star = 2 * gripper.torsion_coefficient(0.5) * gripper.grip_force / (inst["mass"] * G)
+    held = run(parts, inst, pair(0.025, y=0.7 * d_star), tmp_path, gripper)[0]
+    twisted = run(parts, inst, pair(0.025, y=1.4 * d_star), tmp_path, gripper)[0]
+    assert held["reason"] == "success", held
+    assert twisted["reason"] == "slipped", twisted
+
+
+# --- mass properties ---------------------------------------------------------------------------------
+
+def two_part_object():
+    head = box([0.04, 0.04, 0.04], centre=(0.0, 0.1, 0.02))
+    handle = trimesh.creation.cylinder(radius=0.01, height=0.15)
+    handle.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    handle.apply_translation([0.0, 0.0, 0.02])
+    return [handle, head]
+
+
+@pytest.mark.parametrize("com_shift", [(0, 0, 0), (0.003, -0.01, 0.002)])
+def test_body_mass_com_inertia_equal_the_instance(tmp_path, com_shift):
+    parts = two_part_object()
+    inst = instance_for(parts, [700.0, 7800.0], [0.5, 0.4], np.inf)
+    inst["com"] = (np.asarray(inst["com"]) + com_shift).tolist()  # an instance whose COM is not the parts'
+    files = convex_parts(parts, "hammer", tmp_path, {})
+    client = pb.connect(pb.DIRECT)
+    try:
+        obj = build_object(client, files, part_inertials(parts, inst), inst["part_friction"])
+        mass, com, inertia = body_mass_properties(client, obj)
+        friction = [pb.getDynamicsInfo(obj.body, link, physicsClientId=client)[1] for link in obj.links]
+    finally:
+        pb.disconnect(client)
+    assert mass == pytest.approx(inst["mass"], rel=1e-9)
+    np.testing.assert_allclose(com, inst["com"], atol=1e-9)
+    np.testing.assert_allclose(inertia, np.reshape(inst["inertia"], (3, 3)), rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(friction, inst["part_friction"])
+
+
+def test_heavy_head_shifts_the_com_towards_it():
+    parts = two_part_object()
+    steel = part_inertials(parts, instance_for(parts, [700.0, 7800.0], 0.5, np.inf))
+    wood = part_inertials(parts, instance_for(parts, [700.0, 700.0], 0.5, np.inf))
+    assert steel.mass @ steel.com[:, 1] / steel.mass.sum() > wood.mass @ wood.com[:, 1] / wood.mass.sum() + 0.02
+
+
+# --- the trial protocol ------------------------------------------------------------------------------
+
+def test_high_friction_box_through_centre_is_held_and_lifted(tmp_path, cube):
+    result = run(cube, instance_for(cube, 1000, 0.8, np.inf), pair(0.025), tmp_path)[0]
+    assert result["success"] and result["reason"] == "success"
+    assert result["lift_height"] == pytest.approx(0.1, abs=0.005)
+    assert result["max_force_per_part"][0] == pytest.approx(Gripper().grip_force, rel=0.05)
+    assert set(result) == {"success", "reason", "max_force_per_part", "lift_height", "duration_s"}
+
+
+def test_slippery_box_slips(tmp_path, cube):
+    """0.125 kg needs mu >= m g / (2 F) = 0.031 at F = 20 N: 0.02 slips, 0.045 holds."""
+    slippery = run(cube, instance_for(cube, 1000, 0.02, np.inf), pair(0.025), tmp_path)[0]
+    assert not slippery["success"] and slippery["reason"] == "slipped"
+    assert slippery["lift_height"] < 0.05
+    assert run(cube, instance_for(cube, 1000, 0.045, np.inf), pair(0.025), tmp_path)[0]["success"]
+
+
+def test_glass_squeezed_too_hard_breaks(tmp_path, cube):
+    strong = Gripper(grip_force=40.0)
+    glass = run(cube, instance_for(cube, 2500, 0.6, 10.0), pair(0.025), tmp_path, strong)[0]
+    assert glass["reason"] == "broke" and not glass["success"]
+    assert glass["max_force_per_part"][0] > 10.0
+    assert run(cube, instance_for(cube, 2500, 0.6, 100.0), pair(0.025), tmp_path, strong)[0]["success"]
+
+
+def test_fragility_is_checked_per_part(tmp_path):
+    """Pinching a sturdy part next to a fragile one does not break the fragile one."""
+    parts = [box([0.05, 0.05, 0.05]), box([0.05, 0.05, 0.03], centre=(0, 0, 0.04))]
+    inst = instance_for(parts, 500, 0.8, [100.0, 5.0])
+    low, high = run(parts, inst, np.concatenate([pair(0.025), pair(0.025, z=0.04)]), tmp_path)
+    assert low["success"], low
+    assert high["reason"] == "broke" and high["max_force_per_part"][1] > 5.0
+
+
+def test_refusals(tmp_path, cube):
+    inst = instance_for(cube, 1000, 0.8, np.inf)
+    gripper = Gripper(max_width=0.04, min_width=0.01)
+    wide, narrow = run(cube, inst, np.concatenate([pair(0.025), pair(0.004)]), tmp_path, gripper)
+    assert wide["reason"] == "too_wide" and narrow["reason"] == "too_narrow"
+    assert wide["max_force_per_part"] == [0.0] and wide["lift_height"] == 0.0
+    inside = run(cube, inst, pair(0.01), tmp_path)[0]  # pads would start inside the cube
+    assert inside["reason"] == "collision_on_approach"
+    assert all(r in REASONS for r in (wide["reason"], narrow["reason"], inside["reason"]))
+
+
+def test_shake_makes_a_marginal_grasp_fail(tmp_path, cube):
+    inst = instance_for(cube, 1000, 0.036, np.inf)  # 16% above the static threshold 0.031
+    assert run(cube, inst, pair(0.025), tmp_path)[0]["success"]
+    shaken = run(cube, inst, pair(0.025), tmp_path, shake_time=1.0, shake_amplitude=0.02, shake_frequency=3.0)[0]
+    assert shaken["reason"] == "slipped"  # peak acceleration 7 m/s^2 on top of g
+
+
+def test_same_trial_twice_is_identical(tmp_path):
+    parts = two_part_object()
+    inst = instance_for(parts, [700.0, 7800.0], 0.5, np.inf)
+    pairs = np.array([[[-0.01, 0.05, 0.02], [0.01, 0.05, 0.02]], [[-0.02, 0.1, 0.02], [0.02, 0.1, 0.02]]])
+    first = run(parts, inst, pairs, tmp_path)
+    again = run(parts, inst, pairs[::-1], tmp_path)[::-1]  # other order, other preceding trial
+    for a, b in zip(first, again):
+        a.pop("duration_s"), b.pop("duration_s")
+        assert a == b
+
+
+# --- convex decomposition -------------------------------------------------------------------------
+
+def l_shape():
+    return trimesh.boolean.union([box([0.1, 0.02, 0.02], (0.04, 0, 0)), box([0.02, 0.02, 0.1], (0, 0, 0.04))])
+
+
+def test_convex_part_stays_one_hull_and_concave_part_is_split(tmp_path):
+    files = convex_parts([box([0.05, 0.05, 0.05]), l_shape()], "mixed", tmp_path, {})
+    n_hulls = [f.read_text().count("\no ") + f.read_text().startswith("o ") for f in files]
+    assert n_hulls[0] == 1 and n_hulls[1] >= 2
+    client = pb.connect(pb.DIRECT)
+    try:  # the L's inner corner is empty space for Bullet (a single hull would fill it)
+        shape = pb.createCollisionShape(pb.GEOM_MESH, fileName=str(files[1]), physicsClientId=client)
+        pb.createMultiBody(1.0, shape, physicsClientId=client)
+        pb.performCollisionDetection(physicsClientId=client)
+        hit = pb.rayTest([0.05, 0, 0.2], [0.05, 0, 0.015], physicsClientId=client)[0]
+    finally:
+        pb.disconnect(client)
+    assert hit[0] == -1
+
+
+def test_decomposition_is_cached_per_object_and_mesh(tmp_path, monkeypatch):
+    parts = [l_shape()]
+    first = convex_parts(parts, "L", tmp_path, {})
+    monkeypatch.setattr(decomposition, "decompose_part", lambda *a: pytest.fail("cache miss"))
+    assert convex_parts(parts, "L", tmp_path, {}) == first
+    monkeypatch.undo()
+    moved = parts[0].copy()
+    moved.apply_translation([0.001, 0, 0])
+    assert convex_parts([moved], "L", tmp_path, {})[0].parent != first[0].parent
+    assert convex_parts(parts, "L", tmp_path, {"coacd_threshold": 0.1})[0].parent != first[0].parent
