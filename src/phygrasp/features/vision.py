@@ -286,7 +286,7 @@ def _train(model, kind: str, data: dict, targets: np.ndarray, cfg: dict, seed: i
             opt.step()
             sched.step()
             step += 1
-            total += float(loss) * len(batch)
+            total += float(loss.detach()) * len(batch)
         losses.append(total / n)
         log.info("pretrain %s epoch %d loss %.4f (%.1f s)", kind, epoch, losses[-1], time.perf_counter() - t0)
         if log_metric is not None:
@@ -425,3 +425,34 @@ def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, see
                 glob.append(f_glob[row : row + m].mean(0))
                 row += m
     return np.stack(glob).astype(np.float32), local, ids
+
+
+# --- artefacts -------------------------------------------------------------------------------
+
+
+def write_vision_features(path, object_ids: list[str], global_feat: np.ndarray, local_feat: np.ndarray, **parquet_kwargs) -> None:
+    """One VISION_FEATURES shard (one row per object; local rows aligned with the cloud's points).
+    Row groups default to 64 objects (a row is ~256 KB at 2048 x 64 float16)."""
+    from phygrasp.schemas import VISION_FEATURES, write_table
+
+    n, p, c = local_feat.shape
+    g = np.ascontiguousarray(global_feat, np.float32)
+    offsets = lambda count, width: np.arange(0, count * width + 1, width, dtype=np.int32)  # noqa: E731
+    glob = pa.ListArray.from_arrays(offsets(n, g.shape[1]), pa.array(g.reshape(-1)))
+    rows = pa.ListArray.from_arrays(offsets(n * p, c), pa.array(np.ascontiguousarray(local_feat, np.float16).reshape(-1)))
+    local = pa.ListArray.from_arrays(offsets(n, p), rows)
+    table = pa.table({"object_id": pa.array(object_ids, pa.string()), "global": glob, "local": local})
+    write_table(table, path, VISION_FEATURES, **{"row_group_size": 64, **parquet_kwargs})
+
+
+def read_vision_features(path) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """object_ids, global (n, D_g) float32, local (n, P, D_l) float16 of a VISION_FEATURES shard."""
+    from phygrasp.schemas import VISION_FEATURES, read_table
+
+    table = read_table(path, VISION_FEATURES)
+    n = table.num_rows
+    glob = np.asarray(table.column("global").combine_chunks().flatten(), np.float32).reshape(n, -1)
+    local_col = table.column("local").combine_chunks()
+    p = len(local_col[0]) if n else 0
+    local = np.asarray(local_col.flatten().flatten(), np.float16).reshape(n, p, -1)
+    return table.column("object_id").to_pylist(), glob, local
