@@ -106,7 +106,11 @@ def test_reused_solver_matches_fresh_solver_in_any_order():
     rb = b.check(*(x[order] for x in pairs), mus[order], np.full((40, 2), 30.0), 0.4, np.zeros(3))
     np.testing.assert_array_equal(ra.code[order], rb.code)
     np.testing.assert_allclose(ra.squeeze[order], rb.squeeze, rtol=1e-6)
-    assert a.problems["squeeze"].rebuilt == 1  # built once, then only updated
+    assert a.problems["squeeze"].rebuilt == 1  # built once per call, then only updated
+    # a later call starts from a fresh solver: the same candidate gives the same bits whatever came before
+    first = a.check(*(x[:1] for x in pairs), mus[:1], np.full((1, 2), 30.0), 0.4, np.zeros(3))
+    alone = ForceChecker(Gripper(), disturbance_gravities(G0, 10)).check(*(x[:1] for x in pairs), mus[:1], np.full((1, 2), 30.0), 0.4, np.zeros(3))
+    np.testing.assert_array_equal(first.squeeze, alone.squeeze)
 
 
 def random_pairs(M, seed):
@@ -191,5 +195,4 @@ def test_matches_independent_cvxpy_formulation():
             np.testing.assert_allclose(r.utilisation[0], t_ref, rtol=1e-4)
             assert r.code[0] == (CODE["feasible"] if t_ref < 1 else CODE["fragility_exceeded"])
         seen.add(int(r.code[0]))
-    assert checker.problems["squeeze"].rebuilt == 1
     assert {CODE["feasible"], CODE["fragility_exceeded"]} <= seen  # the sample exercises both branches

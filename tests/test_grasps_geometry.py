@@ -6,7 +6,7 @@ from phygrasp.gripper import Gripper
 from phygrasp.grasps.candidates import CODE, PENDING, antipodal, sample_candidates, tangent_basis, trace_pairs
 from phygrasp.grasps.geometry import PartUnion, group_last
 from phygrasp.rng import rng_for
-from test_grasps_helpers import HANDLE_RADIUS, HEAD_CENTER, box_parts, hammer_parts
+from test_grasps_helpers import HANDLE_RADIUS, HEAD_CENTER, HEAD_EXTENTS, box_parts, hammer_parts
 
 
 def test_area_uniform_sampling_with_outward_normals():
@@ -103,11 +103,12 @@ def test_hammer_union_rules():
     union, never an interior face; p1 on a face buried in the other part is an interior contact."""
     union = PartUnion(hammer_parts())
     x0, z0 = HEAD_CENTER[0], HEAD_CENTER[2]
+    hx, hz = HEAD_EXTENTS[0] / 2, HEAD_EXTENTS[2] / 2
     p1 = np.array(
         [
-            [x0 - 0.01, 0.0, z0 + 0.02],  # head top, straight down through the buried handle end
-            [x0 - 0.02, 0.0, z0],  # head's -x face where the handle enters it: inside the handle
-            [0.24, 0.0, z0 + HANDLE_RADIUS],  # handle top inside the head
+            [x0 - 0.01, 0.0, z0 + hz],  # head top, straight down through the buried handle end
+            [x0 - hx, 0.0, z0],  # head's -x face where the handle enters it: inside the handle
+            [x0 - 0.005, 0.0, z0 + HANDLE_RADIUS],  # handle top inside the head
             [0.10, 0.0, z0 + HANDLE_RADIUS],  # handle top, free
             [0.10, 0.0, z0 + HANDLE_RADIUS],  # same, ray tilted so it exits through the side
         ]
@@ -117,8 +118,8 @@ def test_hammer_union_rules():
     v[4] = [0.0, 0.6, -0.8]
     c = trace_pairs(union, p1, n1, np.array([0, 0, 1, 1, 1], dtype=np.int16), v, [0.45, 0.4], Gripper(max_width=0.2))
     assert c.code[0] == PENDING and c.part2[0] == 0
-    np.testing.assert_allclose(c.p2[0], [x0 - 0.01, 0.0, z0 - 0.02], atol=1e-9)  # head bottom, not handle bottom
-    np.testing.assert_allclose(c.width[0], 0.04, atol=1e-9)
+    np.testing.assert_allclose(c.p2[0], [x0 - 0.01, 0.0, z0 - hz], atol=1e-9)  # head bottom, not handle bottom
+    np.testing.assert_allclose(c.width[0], 2 * hz, atol=1e-9)
     assert c.code[1] == CODE["interior_contact"] and c.code[2] == CODE["interior_contact"]
     assert c.code[3] == PENDING and c.part2[3] == 1
     np.testing.assert_allclose(c.width[3], 2 * HANDLE_RADIUS, atol=1e-3)  # 32-gon, exact at a vertex line
@@ -129,10 +130,11 @@ def test_sampled_hammer_candidates_are_consistent():
     union = PartUnion(hammer_parts())
     c = sample_candidates(union, 3000, [0.4, 0.4], [0.0, 1.0], Gripper(max_width=0.2), rng_for(1, "h"))
     assert np.all(c.part1 == 1)
-    inside = c.p1[:, 0] > 0.23 + 1e-6
+    head_face = HEAD_CENTER[0] - HEAD_EXTENTS[0] / 2
+    inside = c.p1[:, 0] > head_face + 1e-6
     assert inside.any() and np.all(c.code[inside] == CODE["interior_contact"])
-    assert np.all(c.code[c.p1[:, 0] < 0.23 - 1e-3] != CODE["interior_contact"])
+    assert np.all(c.code[c.p1[:, 0] < head_face - 1e-3] != CODE["interior_contact"])
     # every exit is on the union's outer surface: never strictly inside the head box
     ok = c.code == PENDING
-    strictly_inside_head = np.all(np.abs(c.p2[ok] - HEAD_CENTER) < np.array([0.02, 0.06, 0.02]) - 1e-6, axis=1)
+    strictly_inside_head = np.all(np.abs(c.p2[ok] - HEAD_CENTER) < HEAD_EXTENTS / 2 - 1e-6, axis=1)
     assert ok.sum() > 100 and not strictly_inside_head.any()

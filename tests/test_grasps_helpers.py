@@ -13,6 +13,7 @@ import trimesh
 from phygrasp.schemas import INSTANCES, OBJECTS
 
 HEAD_CENTER = np.array([0.25, 0.0, 0.02])
+HEAD_EXTENTS = np.array([0.03, 0.08, 0.03])
 HANDLE_RADIUS = 0.012
 
 
@@ -22,9 +23,9 @@ def box_parts(extents=(0.06, 0.04, 0.1)) -> list[trimesh.Trimesh]:
 
 
 def hammer_parts() -> list[trimesh.Trimesh]:
-    """[head, handle]: a 4 x 12 x 4 cm head at x = 0.25 and a 25 cm handle along x whose end
-    (x in [0.23, 0.25]) lies inside the head."""
-    head = trimesh.creation.box(extents=(0.04, 0.12, 0.04))
+    """[head, handle]: a 3 x 8 x 3 cm head at x = 0.25 and a 25 cm handle along x whose end
+    (x in [0.235, 0.25]) lies inside the head."""
+    head = trimesh.creation.box(extents=HEAD_EXTENTS)
     head.apply_translation(HEAD_CENTER)
     handle = trimesh.creation.cylinder(radius=HANDLE_RADIUS, height=0.25, sections=32)
     handle.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))

@@ -12,8 +12,9 @@ in each contact's frame whose normal points INTO the object):
 
 s* is the least squeeze (per finger, N) holding the object against every wrench; t* is the
 least achievable peak ratio of normal force to part limit at the applied squeeze. Each problem's
-sparsity pattern is fixed by K alone, so one clarabel solver per problem is built once and then
-only its data are replaced with ``solver.update`` for every candidate. Decisions come from the
+sparsity pattern is fixed by K alone: it is built once, and per ``check`` call (one instance) one
+clarabel solver per problem is built, then only its data are replaced with ``solver.update`` for
+every further candidate. Decisions come from the
 solver status: Solved/AlmostSolved -> a value, (Almost)PrimalInfeasible -> no squeeze exists,
 anything else -> solver_failure.
 """
@@ -210,6 +211,11 @@ class ForceChecker:
         result = ForceResult(code=np.full(M, CODE["solver_failure"], dtype=np.int16), squeeze=np.full(M, np.nan), utilisation=np.full(M, np.nan))
         if M == 0:
             return result
+        for prob in self.problems.values():
+            # clarabel keeps the equilibration of the data it was built with across updates, so
+            # a solver shared between calls would make results depend on what was solved before;
+            # one build per call (= per instance) keeps every instance's labels order-independent
+            prob.solver = None
         F = self.gripper.grip_force
         mu = np.asarray(mu, dtype=np.float64)
         gamma = self.gripper.torsion_coefficient(mu)
