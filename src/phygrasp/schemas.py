@@ -118,6 +118,61 @@ CLOUDS = _schema(
     ],
 )
 
+# --- analytical grasp labels (per instance; docs/force-model.md) --------------------------------
+# One reason code per candidate pair, in this order (GRASPS.reason_counts has one field each).
+GRASP_REASONS = (
+    "feasible",  # holds against every external wrench at the grip force, within part limits
+    "grip_force_exceeded",  # the least squeeze s* that holds exceeds the grip force F
+    "fragility_exceeded",  # at squeeze F a contacted part gets more than its max normal force
+    "force_infeasible",  # no finite squeeze holds (solver certificate of infeasibility)
+    "solver_failure",  # solver returned neither a solution nor an infeasibility certificate
+    "too_wide",  # width > gripper.max_width
+    "too_narrow",  # width < gripper.min_width
+    "not_antipodal",  # closing axis outside a contact's friction cone (Nguyen)
+    "no_exit_hit",  # the ray found no exit of the object beyond p1
+    "grazing",  # the farthest hit beyond p1 is tangential to the ray
+    "bad_exit",  # the farthest hit beyond p1 is an entry (open or inverted mesh)
+    "interior_contact",  # p1 lies inside another part's material
+)
+idx2 = pa.list_(pa.int32(), 2)  # (i, j) cloud point indices of (p1, p2)
+part2 = pa.list_(pa.int16(), 2)  # (part of p1, part of p2)
+
+
+def _pair_fields(prefix: str) -> list[pa.Field]:
+    """The per-pair columns of one pair set (``pos`` or ``neg``): lists aligned across columns."""
+    return [
+        pa.field(f"{prefix}_index", pa.list_(idx2), nullable=False),  # nearest cloud points to p1, p2
+        pa.field(f"{prefix}_p1", pa.list_(vec3), nullable=False),  # m, exact contact of finger 1
+        pa.field(f"{prefix}_p2", pa.list_(vec3), nullable=False),  # m, exact contact of finger 2 (ray exit)
+        pa.field(f"{prefix}_n1", pa.list_(vec3f), nullable=False),  # outward unit surface normal at p1
+        pa.field(f"{prefix}_n2", pa.list_(vec3f), nullable=False),  # outward unit surface normal at p2
+        pa.field(f"{prefix}_part", pa.list_(part2), nullable=False),  # index into part_names
+        pa.field(f"{prefix}_width", pa.list_(pa.float32()), nullable=False),  # m, |p2 - p1|
+    ]
+
+
+GRASPS = _schema(
+    "grasps",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("object_id", pa.string(), nullable=False),
+        *_pair_fields("pos"),
+        pa.field("pos_margin", pa.list_(pa.float32()), nullable=False),  # grip force / least squeeze s* (>= 1)
+        *_pair_fields("neg"),
+        pa.field("neg_reason", pa.list_(pa.string()), nullable=False),  # a GRASP_REASONS code per negative
+        # per cloud point (n_points,), in [0, 1]: normalised sum of Gaussians at all positive contacts
+        pa.field("affordance", pa.list_(pa.float32()), nullable=False),
+        # candidates per reason code (sums to n_candidates)
+        pa.field("reason_counts", pa.struct([pa.field(r, pa.int32(), nullable=False) for r in GRASP_REASONS]), nullable=False),
+        pa.field("n_candidates", pa.int32(), nullable=False),
+        pa.field("n_positive", pa.int32(), nullable=False),  # feasible candidates before keeping a subset
+        pa.field("n_solves", pa.int32(), nullable=False),  # SOCP solves spent on this instance
+        pa.field("solve_time_s", pa.float64(), nullable=False),  # seconds inside the solver
+        pa.field("label_time_s", pa.float64(), nullable=False),  # seconds for the whole instance
+    ],
+)
+
 # --- language: paragraphs and summaries (per instance), splits and the hard set ------------------
 LANGUAGE = _schema(
     "language",
