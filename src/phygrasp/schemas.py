@@ -224,3 +224,20 @@ LANGUAGE_FEATURES = _schema(
         pa.field("feature", pa.list_(pa.float32()), nullable=False),  # (D_l,) pooled LM hidden state
     ],
 )
+
+# --- simulation: one row per simulated grasp trial (phygrasp.simulation) ---------------------------
+# reason: success | slipped | broke | collision_on_approach | too_wide | too_narrow | sim_error
+SIM_TRIALS = _schema(
+    "sim_trials",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("method", pa.string(), nullable=False),  # analytical | physics_blind | contact_graspnet | phygrasp...
+        pa.field("rank", pa.int32(), nullable=False),  # 0 = the method's top-ranked pair
+        pa.field("success", pa.bool_(), nullable=False),
+        pa.field("reason", pa.string(), nullable=False),
+        pa.field("max_force_per_part", pa.list_(pa.float64()), nullable=False),  # N, peak pad push per part
+        pa.field("lift_height", pa.float64(), nullable=False),  # m the object rose during lift + hold
+        pa.field("duration_s", pa.float64(), nullable=False),  # wall-clock seconds of the trial
+    ],
+)
