@@ -369,10 +369,10 @@ def _screwdriver(rng) -> list[Part]:
 
 def _wine_glass(rng) -> list[Part]:
     rf, tf = rng.uniform(0.03, 0.045), rng.uniform(0.004, 0.007)
-    rs, hs = rng.uniform(0.003, 0.005), rng.uniform(0.06, 0.10)
+    rs, hs = rng.uniform(0.003, 0.005), rng.uniform(0.065, 0.10)
     foot = revolve([(0, 0), (rf, 0), (rf, 0.002), (rf * 0.5, tf * 0.6), (rs * 1.8, tf), (0, tf)], 56)
     stem = revolve([(0, tf - EMBED), (rs, tf - EMBED), (rs, tf + hs + EMBED), (0, tf + hs + EMBED)], 24)
-    hb, rb, t = rng.uniform(0.08, 0.11), rng.uniform(0.035, 0.045), rng.uniform(0.0012, 0.002)
+    hb, rb, t = rng.uniform(0.085, 0.11), rng.uniform(0.035, 0.045), rng.uniform(0.0012, 0.002)
     rim, solid = rb * rng.uniform(0.75, 0.95), rng.uniform(0.006, 0.01)
     radius = PchipInterpolator([0, 0.15, rng.uniform(0.4, 0.55), 1.0], [rs * 1.6, rb * 0.6, rb, rim])
     z0 = tf + hs
