@@ -25,6 +25,7 @@ def data(tmp_path_factory):
         instance(hammer, 0, [0.45, 0.4], [7850, 700], [1e5, 1e3]),  # heavy steel head
         instance(hammer, 1, [0.4, 0.4], [1400, 700], [10.0, 1e3], preference=[0.2, 0.8]),  # fragile light head
         instance(ghost, 0, [0.4], [1400], [1e3]),
+        {**instance(box, 2, [0.4], [1400], [1e3]), "mass": float("nan")},
     ]
     objects, instances = tables([box, hammer, ghost], insts)
     clouds = sample_clouds(objects, tmp, N_POINTS, seed=7)
@@ -55,15 +56,16 @@ def test_clouds(data, tmp_path):
 def test_rejects_and_summary(data):
     rej = {r["id"]: r for r in data["rejects"].to_pylist()}
     assert data["rejects"].schema.equals(REJECTS, check_metadata=True)
-    assert rej.keys() == {"box:1", "ghost:0"}
+    assert rej.keys() == {"box:1", "box:2", "ghost:0"}
+    assert rej["box:2"]["reason"] == "bad_instance"
     assert rej["box:1"]["reason"] == "too_few_positives" and rej["box:1"]["stage"] == "grasps"
     assert "grip_force_exceeded=" in rej["box:1"]["detail"]
     assert rej["ghost:0"]["reason"] == "bad_geometry"
     s = data["summary"]
-    assert (s["n_instances"], s["n_labelled"], s["n_rejected"]) == (5, 3, 2)
-    assert sum(s["reason_counts"].values()) == 4 * PARAMS["n_samples"]  # all but the ghost
+    assert (s["n_instances"], s["n_labelled"], s["n_rejected"]) == (6, 3, 3)
+    assert sum(s["reason_counts"].values()) == 4 * PARAMS["n_samples"]  # all but the ghost and NaN mass
     assert s["n_solves"] > 0 and s["solves_per_s"] > 0
-    assert data["progress"][-1] == (5, 5)
+    assert data["progress"][-1] == (6, 6)
 
 
 def test_grasp_rows_are_consistent(data, tmp_path):

@@ -165,11 +165,16 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
     pref = np.asarray(inst["part_preference"], dtype=np.float64)
     if not (len(friction) == len(fmax) == len(pref) == union.n_parts):
         raise ValueError(f"{iid}: per-part lists do not match the object's {union.n_parts} parts")
+    mass, com = float(inst["mass"]), np.asarray(inst["com"], dtype=np.float64)
+    physical = np.isfinite(mass) and mass > 0 and np.all(np.isfinite(com)) and np.all(np.isfinite(friction) & (friction >= 0)) and np.all(fmax > 0)
+    if not physical:  # never hand NaNs or nonsense to the solver
+        detail = f"mass {mass}, com {com.tolist()}, friction {friction.tolist()}, max force {fmax.tolist()}"
+        return None, {"reason": "bad_instance", "detail": detail, "_counts": {}, "_n_solves": 0, "_solve_time": 0.0}
     rng = rng_for(seed, STAGE, iid)
     cand = sample_candidates(union, int(params["n_samples"]), friction, pref, gripper, rng)
     pend = np.flatnonzero(cand.code == PENDING)
     parts = np.stack([cand.part1[pend], cand.part2[pend]], axis=1).astype(np.int64)
-    res = checker.check(cand.p1[pend], cand.n1[pend], cand.p2[pend], cand.n2[pend], cand.axis[pend], friction[parts], fmax[parts], float(inst["mass"]), np.asarray(inst["com"], dtype=np.float64))
+    res = checker.check(cand.p1[pend], cand.n1[pend], cand.p2[pend], cand.n2[pend], cand.axis[pend], friction[parts], fmax[parts], mass, com)
     cand.code[pend] = res.code
     squeeze = np.full(len(cand.code), np.nan)
     squeeze[pend] = res.squeeze
