@@ -47,6 +47,7 @@ class GeneratedObject:
 
 
 def _single(name: str, mesh: trimesh.Trimesh) -> Part:
+    """A part that is a single leaf of the same name (a leaf node in result.json)."""
     return name, [(name, mesh)]
 
 
@@ -431,6 +432,7 @@ def _write_obj(path: Path, mesh: trimesh.Trimesh) -> None:
 
 
 def _text(name: str) -> str:
+    """PartNet-style human label of a node: "wine_glass" -> "Wine glass"."""
     return name.replace("_", " ").capitalize()
 
 
