@@ -119,7 +119,9 @@ def test_repeated_part_names_are_numbered():
 
 def test_summarise_instances_rules_table_is_order_and_shard_independent():
     rows = [k[0] for k in KNOWN] + [instance("banana_9:0", "banana", ["body"], ["plastic"])]
-    out = summarise_instances(table(rows), {}, 7, None)
+    calls = []
+    out = summarise_instances(table(rows), {}, 7, None, progress=lambda done, total: calls.append((done, total)))
+    assert calls[-1] == (len(rows), len(rows)) and len(calls) == len(rows)
     assert out.schema == LANGUAGE
     assert out.column("status").to_pylist() == ["ok"] * len(rows)
     assert set(out.column("backend").to_pylist()) == {"rules"}
