@@ -1,6 +1,5 @@
 import cvxpy as cp
 import numpy as np
-import pytest
 
 from phygrasp.gripper import Gripper
 from phygrasp.grasps.candidates import CODE

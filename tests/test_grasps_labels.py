@@ -65,6 +65,7 @@ def test_rejects_and_summary(data):
     assert (s["n_instances"], s["n_labelled"], s["n_rejected"]) == (6, 3, 3)
     assert sum(s["reason_counts"].values()) == 4 * PARAMS["n_samples"]  # all but the ghost and NaN mass
     assert s["n_solves"] > 0 and s["solves_per_s"] > 0
+    assert sum(s["solver_statuses"].values()) == s["n_solves"] and s["solver_statuses"]["Solved"] > 0
     assert data["progress"][-1] == (6, 6)
 
 

@@ -101,7 +101,7 @@ def label_instances(
         by_object.setdefault(inst["object_id"], []).append(inst)
 
     rows, rejects, totals = [], [], Counter()
-    stats = Counter()
+    stats, statuses = Counter(), Counter()
     total, done = instances.num_rows, 0
     t_start = time.perf_counter()
     for oid in sorted(by_object):
@@ -126,6 +126,7 @@ def label_instances(
                     totals.update(info["_counts"])
                     stats["n_solves"] += info["_n_solves"]
                     stats["solve_time_s"] += info["_solve_time"]
+                    statuses.update(info["_statuses"])
                     if reject is not None:
                         rejects.append(_reject(iid, reject["reason"], reject["detail"]))
                     else:
@@ -146,18 +147,19 @@ def label_instances(
         "n_solves": int(stats["n_solves"]),
         "solve_time_s": float(stats["solve_time_s"]),
         "wall_time_s": wall,
+        "solver_statuses": dict(statuses),
         "solves_per_s": float(stats["n_solves"] / stats["solve_time_s"]) if stats["solve_time_s"] > 0 else 0.0,
         "mean_positives_kept": float(np.mean([len(r["pos_margin"]) for r in rows])) if rows else 0.0,
     }
     for r in rows:
-        for k in ("_counts", "_n_solves", "_solve_time"):
+        for k in ("_counts", "_n_solves", "_solve_time", "_statuses"):
             r.pop(k)
     return _to_table(rows, GRASPS), _to_table(rejects, REJECTS), summary
 
 
 def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checker: ForceChecker, params: dict, seed: int):
     """Label one instance. Returns (GRASPS row dict, None) or (None, reject dict); both carry the
-    private keys ``_counts`` (reason -> count), ``_n_solves`` and ``_solve_time``."""
+    private keys ``_counts`` (reason -> count), ``_n_solves``, ``_solve_time`` and ``_statuses``."""
     t0 = time.perf_counter()
     iid = inst["instance_id"]
     friction = np.asarray(inst["part_friction"], dtype=np.float64)
@@ -169,7 +171,7 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
     physical = np.isfinite(mass) and mass > 0 and np.all(np.isfinite(com)) and np.all(np.isfinite(friction) & (friction >= 0)) and np.all(fmax > 0)
     if not physical:  # never hand NaNs or nonsense to the solver
         detail = f"mass {mass}, com {com.tolist()}, friction {friction.tolist()}, max force {fmax.tolist()}"
-        return None, {"reason": "bad_instance", "detail": detail, "_counts": {}, "_n_solves": 0, "_solve_time": 0.0}
+        return None, {"reason": "bad_instance", "detail": detail, "_counts": {}, "_n_solves": 0, "_solve_time": 0.0, "_statuses": {}}
     rng = rng_for(seed, STAGE, iid)
     cand = sample_candidates(union, int(params["n_samples"]), friction, pref, gripper, rng)
     pend = np.flatnonzero(cand.code == PENDING)
@@ -180,7 +182,7 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
     squeeze[pend] = res.squeeze
 
     counts = np.bincount(cand.code, minlength=len(REASONS))
-    private = {"_counts": dict(zip(REASONS, counts.tolist())), "_n_solves": res.n_solves, "_solve_time": res.solve_time}
+    private = {"_counts": dict(zip(REASONS, counts.tolist())), "_n_solves": res.n_solves, "_solve_time": res.solve_time, "_statuses": res.statuses}
     pos_all = np.flatnonzero(cand.code == CODE["feasible"])
     if len(pos_all) < int(params["min_positives"]):
         detail = f"{len(pos_all)} feasible of {len(cand.code)} candidates (need {params['min_positives']}); " + ", ".join(f"{r}={c}" for r, c in zip(REASONS, counts) if c)
