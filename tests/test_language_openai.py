@@ -11,7 +11,7 @@ import pytest
 
 from phygrasp import tracking
 from phygrasp.language import judge_hard_set, split_instances, summarise_instances
-from phygrasp.schemas import LANGUAGE, SPLITS, read_table, write_table
+from phygrasp.schemas import INSTANCES, LANGUAGE, SPLITS, read_table, write_table
 from phygrasp.workflow import job
 from test_language_rules import instance
 
@@ -94,7 +94,7 @@ ROWS = [
     instance("knife_3:0", "knife", ["blade", "handle"], ["steel", "wood"], preference=[0.1, 0.9]),
     instance("lamp_4:0", "lamp", ["base", "neck", "shade"], ["brass", "rubber", "glass"]),
 ]
-INSTANCES = pa.Table.from_pylist(ROWS)
+TABLE = pa.Table.from_pylist(ROWS, schema=INSTANCES)
 
 
 def category_of(body):
@@ -111,7 +111,7 @@ def statuses(table):
 
 def test_success_sends_key_model_and_prompt_and_keeps_row_order(serve):
     server = serve(echo)
-    out = summarise_instances(INSTANCES, cfg_for(server), 0, None)
+    out = summarise_instances(TABLE, cfg_for(server), 0, None)
     assert out.schema == LANGUAGE
     assert out.column("summary").to_pylist() == [f"A short summary of the {r['category']}." for r in ROWS]
     assert set(statuses(out).values()) == {"ok"} and set(out.column("model").to_pylist()) == {"test-model"}
@@ -124,14 +124,14 @@ def test_success_sends_key_model_and_prompt_and_keeps_row_order(serve):
 
 def test_azure_style_api_key_header(serve):
     server = serve(echo)
-    summarise_instances(INSTANCES.slice(0, 1), cfg_for(server, auth_header="api-key"), 0, None)
+    summarise_instances(TABLE.slice(0, 1), cfg_for(server, auth_header="api-key"), 0, None)
     headers = server.requests[0]["headers"]
     assert headers["api-key"] == SECRET and "authorization" not in headers
 
 
 def test_429_then_success_is_retried(serve):
     server = serve(lambda body, attempt: (429, b'{"error": "slow down"}', 0.0) if attempt == 0 else echo(body, attempt))
-    out = summarise_instances(INSTANCES, cfg_for(server), 0, None)
+    out = summarise_instances(TABLE, cfg_for(server), 0, None)
     assert set(statuses(out).values()) == {"ok"}
     assert len(server.requests) == 2 * len(ROWS)
 
@@ -141,7 +141,7 @@ def test_500_forever_is_a_recorded_failure_and_the_run_continues(serve):
         return (500, b"boom", 0.0) if category_of(body) == "mug" else echo(body, attempt)
 
     server = serve(behave)
-    out = summarise_instances(INSTANCES, cfg_for(server), 0, None)
+    out = summarise_instances(TABLE, cfg_for(server), 0, None)
     st = statuses(out)
     assert st.pop("mug_2:0") == "failed: http 500 after 2 retries"
     assert set(st.values()) == {"ok"}
@@ -152,7 +152,7 @@ def test_500_forever_is_a_recorded_failure_and_the_run_continues(serve):
 
 def test_client_errors_are_not_retried(serve):
     server = serve(lambda body, attempt: (401, b'{"error": "bad key"}', 0.0))
-    out = summarise_instances(INSTANCES.slice(0, 1), cfg_for(server), 0, None)
+    out = summarise_instances(TABLE.slice(0, 1), cfg_for(server), 0, None)
     assert statuses(out) == {"faucet_1:0": "failed: http 401"} and len(server.requests) == 1
 
 
@@ -163,7 +163,7 @@ def test_client_errors_are_not_retried(serve):
 ])
 def test_garbage_body_is_a_recorded_failure(serve, payload, reason):
     server = serve(lambda body, attempt: (200, payload, 0.0))
-    out = summarise_instances(INSTANCES.slice(0, 2), cfg_for(server), 0, None)
+    out = summarise_instances(TABLE.slice(0, 2), cfg_for(server), 0, None)
     assert set(statuses(out).values()) == {reason}
     assert out.column("summary").null_count == 2
 
@@ -178,7 +178,7 @@ def test_slow_response_past_the_timeout_is_retried_then_recorded(serve):
 
     server = serve(behave)
     start = time.perf_counter()
-    out = summarise_instances(INSTANCES, cfg_for(server, timeout_s=0.2, max_retries=1), 0, None)
+    out = summarise_instances(TABLE, cfg_for(server, timeout_s=0.2, max_retries=1), 0, None)
     st = statuses(out)
     assert st["faucet_1:0"] == "failed: timeout after 1 retries"
     assert st["mug_2:0"] == "ok" and out.column("summary").to_pylist()[1] == "A short summary of the mug."
@@ -191,19 +191,19 @@ def test_rerun_hits_the_cache_and_sends_no_request(serve, tmp_path):
 
     server = serve(behave)
     cfg = cfg_for(server, max_retries=0)
-    first = summarise_instances(INSTANCES, cfg, 0, tmp_path / "cache")
+    first = summarise_instances(TABLE, cfg, 0, tmp_path / "cache")
     assert len(server.requests) == 4
-    second = summarise_instances(INSTANCES, cfg, 0, tmp_path / "cache")
+    second = summarise_instances(TABLE, cfg, 0, tmp_path / "cache")
     assert second.equals(first)
     assert len(server.requests) == 5  # only the failed lamp is asked again
     assert [category_of(r["body"]) for r in server.requests[4:]] == ["lamp"]
-    other_model = summarise_instances(INSTANCES.slice(0, 1), cfg_for(server, model="other"), 0, tmp_path / "cache")
+    other_model = summarise_instances(TABLE.slice(0, 1), cfg_for(server, model="other"), 0, tmp_path / "cache")
     assert other_model.column("status").to_pylist() == ["ok"] and len(server.requests) == 6
 
 
 def judge_inputs():
-    splits = split_instances(INSTANCES, {"split": {"train": 0.0, "val": 0.0, "test": 1.0}}, 0)
-    language = summarise_instances(INSTANCES, {}, 0, None)
+    splits = split_instances(TABLE, {"split": {"train": 0.0, "val": 0.0, "test": 1.0}}, 0)
+    language = summarise_instances(TABLE, {}, 0, None)
     return splits, language
 
 
@@ -217,7 +217,7 @@ def test_openai_judge_parses_strictly_and_retries_unparseable_once(serve):
 
     server = serve(behave)
     splits, language = judge_inputs()
-    out = judge_hard_set(splits, language, INSTANCES, cfg_for(server), 0, None)
+    out = judge_hard_set(splits, language, TABLE, cfg_for(server), 0, None)
     assert out.schema == SPLITS
     got = {r["instance_id"]: (r["judge_answer"], r["hard"], r["judge_reply"]) for r in out.to_pylist()}
     assert got == {"faucet_1:0": ("A", True, "A"), "mug_2:0": ("B", False, "B"),
@@ -251,7 +251,7 @@ def test_api_key_never_reaches_logs_mlflow_params_parquet_or_cache(serve, tmp_pa
     tracking.start_invocation(db, "exp", {"language": cfg}, repo=tmp_path)
     smk = SimpleNamespace(log=[str(log_file)], wildcards={"shard": "0"}, params=cfg)
     with job(smk, "summarise_language"):
-        out = summarise_instances(INSTANCES, cfg, 0, tmp_path / "cache")
+        out = summarise_instances(TABLE, cfg, 0, tmp_path / "cache")
         write_table(out, tmp_path / "language.parquet", LANGUAGE)
     tracking.end_invocation("FINISHED")
     assert server.requests[0]["headers"]["authorization"] == f"Bearer {SECRET}"  # it was really sent
@@ -270,3 +270,20 @@ def test_api_key_never_reaches_logs_mlflow_params_parquet_or_cache(serve, tmp_pa
     for path in files:
         if path.is_file():
             assert SECRET.encode() not in path.read_bytes(), path
+
+
+def test_openai_judge_failure_is_recorded_and_failed_summaries_fall_back_to_the_paragraph(serve):
+    def behave(body, attempt):
+        return (503, b"", 0.0) if "knife" in body["messages"][1]["content"] else ok("B")
+
+    server = serve(behave)
+    splits, language = judge_inputs()
+    status = language.column("status").to_pylist()
+    status[1] = "failed: http 500 after 2 retries"  # the mug's summary failed
+    language = language.set_column(language.schema.get_field_index("status"), "status", pa.array(status))
+    out = {r["instance_id"]: r for r in judge_hard_set(splits, language, TABLE, cfg_for(server), 0, None).to_pylist()}
+    assert out["knife_3:0"]["judge_answer"] == "failed" and not out["knife_3:0"]["hard"]
+    assert out["knife_3:0"]["judge_reply"] == "failed: http 503 after 2 retries"
+    assert out["mug_2:0"]["judge_answer"] == "B"
+    mug = [r for r in server.requests if "mug" in r["body"]["messages"][1]["content"]]
+    assert len(mug) == 1 and "There is a mug, it has several parts" in mug[0]["body"]["messages"][1]["content"]

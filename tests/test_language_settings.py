@@ -1,0 +1,25 @@
+"""The language section's defaults: partial configs merge over them, and they match the schema."""
+
+import pytest
+import yaml
+
+from phygrasp.config import SCHEMA_DIR, _Validator
+from phygrasp.language.settings import DEFAULTS, settings
+
+
+def test_partial_config_merges_over_defaults_without_mutating_them():
+    cfg = {"openai": {"model": "m"}, "hard_set": {"common_materials": ["wood"]}}
+    s = settings(cfg)
+    assert s["openai"]["model"] == "m" and s["openai"]["base_url"] == DEFAULTS["openai"]["base_url"]
+    assert s["hard_set"]["common_materials"] == ["wood"]
+    s["split"]["test"] = 0.9
+    assert DEFAULTS["split"]["test"] == 0.25 and settings(None) == DEFAULTS
+
+
+def test_defaults_match_the_workflow_schema():
+    path = SCHEMA_DIR / "language.schema.yaml"
+    if not path.exists():
+        pytest.skip("workflow/schemas/language.schema.yaml not written yet")
+    filled = {}
+    _Validator(yaml.safe_load(path.read_text())).validate(filled)
+    assert filled == DEFAULTS
