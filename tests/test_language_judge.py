@@ -38,12 +38,16 @@ def test_each_cue_raises_the_rules_score():
         "fragile": dict(base, part_fragility=[1, 3]),
         "guidance": dict(base, has_preference=True, part_preference=[0.05, 0.95]),
     }
-    s0 = hard_scores([base], COMMON)[0]
-    for cue, row in variants.items():
-        assert hard_scores([row], COMMON)[0] > s0, cue
     uniform_pref = dict(base, has_preference=True, part_preference=[0.5, 0.5])
-    assert hard_scores([uniform_pref], COMMON)[0] == pytest.approx(s0)
-    assert 0.0 <= s0 <= 1.0
+    single = instance("ball_1:0", "ball", ["body"], ["glass"], preference=[1.0])
+    scores = hard_scores(pa.Table.from_pylist([base, *variants.values(), uniform_pref, single], schema=INSTANCES), COMMON)
+    for cue, score in zip(variants, scores[1:6]):
+        assert score > scores[0], cue
+    assert scores[6] == pytest.approx(scores[0])
+    # glass: common (0), friction 0.5 (0.4), bulk 2500 kg/m^3, very fragile (1), one part: no guidance (0)
+    dens = np.log(2500 / 600) / np.log(21450 / 600)
+    assert scores[7] == pytest.approx((0 + 0.4 + dens + 1 + 0) / 5)
+    assert np.all((scores >= 0) & (scores <= 1))
 
 
 def many_instances(n_objects=60, per_object=4):
@@ -94,8 +98,8 @@ def test_rules_hard_set_is_the_top_fraction_of_the_test_set():
     assert len(hard) == round(0.25 * len(test)) == 15
     assert min(r["judge_score"] for r in hard) >= max(r["judge_score"] for r in test if not r["hard"])
     assert {r["judge_answer"] for r in hard} == {"A"} and {r["judge_backend"] for r in test} == {"rules"}
-    by_id = {r["instance_id"]: r for r in table.to_pylist()}
-    scores = hard_scores([by_id[r["instance_id"]] for r in test], COMMON)
+    row_of = {t: i for i, t in enumerate(table.column("instance_id").to_pylist())}
+    scores = hard_scores(table.take([row_of[r["instance_id"]] for r in test]), COMMON)
     np.testing.assert_allclose([r["judge_score"] for r in test], scores)
     assert judge_hard_set(splits, language, table, {}, 0, None).to_pylist() == out
 

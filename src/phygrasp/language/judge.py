@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import logging
 import re
-from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from phygrasp.language.backends import complete_cached, make_backend
 from phygrasp.language.cache import ReplyCache
@@ -78,7 +78,15 @@ def parse_judge_reply(reply: str | None) -> str:
     return answer
 
 
-def hard_scores(rows: list[Mapping], common_materials: set[str]) -> np.ndarray:
+def _ragged(table: pa.Table, column: str) -> tuple[np.ndarray, np.ndarray]:
+    """A list column as (flat values, start offset of each row) for ``np.ufunc.reduceat``."""
+    col = table.column(column)
+    counts = pc.list_value_length(col).to_numpy(zero_copy_only=False)
+    flat = pc.list_flatten(col).to_numpy(zero_copy_only=False)
+    return flat, np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+
+
+def hard_scores(instances: pa.Table, common_materials: set[str]) -> np.ndarray:
     """The rules judge's score in [0, 1] per instance: the mean of five cues, each in [0, 1].
 
     1. uncommon material: share of parts whose material is not in ``common_materials``;
@@ -87,20 +95,26 @@ def hard_scores(rows: list[Mapping], common_materials: set[str]) -> np.ndarray:
     4. fragile: (5 - the most fragile part's level) / 4;
     5. specific guidance: 1 - entropy / log(n_parts) of the grasp probabilities (0 without them).
     """
-    cues = np.zeros((len(rows), 5))
-    for i, r in enumerate(rows):
-        density = np.asarray(r["part_density"], dtype=float)
-        mass = np.asarray(r["part_mass"], dtype=float)
-        pref = np.asarray(r["part_preference"], dtype=float)
-        cues[i, 0] = np.mean([m not in common_materials for m in r["part_material"]])
-        cues[i, 1] = (np.mean(r["part_friction"]) - FRICTION_RANGE[0]) / (FRICTION_RANGE[1] - FRICTION_RANGE[0])
-        volume = np.sum(mass / density)
-        bulk = mass.sum() / volume if volume > 0 else density.mean()
-        cues[i, 2] = np.log(bulk / DENSITY_RANGE[0]) / np.log(DENSITY_RANGE[1] / DENSITY_RANGE[0])
-        cues[i, 3] = (5 - min(r["part_fragility"])) / 4
-        if r["has_preference"] and pref.size > 1:
-            p = pref[pref > 0] / pref.sum()
-            cues[i, 4] = 1 + np.sum(p * np.log(p)) / np.log(pref.size)
+    material, starts = _ragged(instances, "part_material")
+    n = np.diff(np.append(starts, material.size))
+    friction = _ragged(instances, "part_friction")[0]
+    density = _ragged(instances, "part_density")[0]
+    mass = _ragged(instances, "part_mass")[0]
+    fragility = _ragged(instances, "part_fragility")[0]
+    pref = _ragged(instances, "part_preference")[0]
+    uncommon = np.add.reduceat(~np.isin(material, list(common_materials)), starts) / n
+    mean_friction = np.add.reduceat(friction, starts) / n
+    bulk = np.add.reduceat(mass, starts) / np.add.reduceat(mass / density, starts)
+    p = pref / np.repeat(np.add.reduceat(pref, starts), n)
+    entropy = -np.add.reduceat(np.where(p > 0, p * np.log(np.where(p > 0, p, 1.0)), 0.0), starts)
+    specific = np.array(instances.column("has_preference").to_pylist()) & (n > 1)
+    cues = np.column_stack([
+        uncommon,
+        (mean_friction - FRICTION_RANGE[0]) / (FRICTION_RANGE[1] - FRICTION_RANGE[0]),
+        np.log(bulk / DENSITY_RANGE[0]) / np.log(DENSITY_RANGE[1] / DENSITY_RANGE[0]),
+        (5 - np.minimum.reduceat(fragility, starts)) / 4,
+        np.where(specific, 1 - entropy / np.log(np.maximum(n, 2)), 0.0),
+    ])
     return np.clip(cues, 0, 1).mean(axis=1)
 
 
@@ -133,13 +147,13 @@ def judge_hard_set(splits: pa.Table, language: pa.Table, instances: pa.Table, cf
     out = splits.select(SPLITS.names).to_pydict()
     test = [i for i, split in enumerate(out["split"]) if split == "test"]
     test_ids = [out["instance_id"][i] for i in test]
-    by_id = {r["instance_id"]: r for r in instances.to_pylist()}
-    missing = [t for t in test_ids if t not in by_id]
+    row_of = {t: i for i, t in enumerate(instances.column("instance_id").to_pylist())}
+    missing = [t for t in test_ids if t not in row_of]
     if missing:
         raise ValueError(f"{len(missing)} test instances absent from the instances table, e.g. {missing[0]}")
-    rows = [by_id[t] for t in test_ids]
+    test_rows = instances.take(pa.array([row_of[t] for t in test_ids], pa.int64()))
     if kind == "rules":
-        scores = hard_scores(rows, set(s["hard_set"]["common_materials"]))
+        scores = hard_scores(test_rows, set(s["hard_set"]["common_materials"]))
         ties = np.array([rng_for(seed, "language", "judge", t).random() for t in test_ids])
         n_hard = int(round(s["hard_set"]["fraction"] * len(test)))
         hard = np.zeros(len(test), dtype=bool)
@@ -150,7 +164,7 @@ def judge_hard_set(splits: pa.Table, language: pa.Table, instances: pa.Table, cf
         summaries = {i: (sm, st) for i, sm, st in zip(*(language.column(c).to_pylist()
                                                         for c in ("instance_id", "summary", "status")))}
         descriptions = []
-        for t, row in zip(test_ids, rows):
+        for t, row in zip(test_ids, test_rows.to_pylist()):
             summary, status = summaries.get(t, (None, "missing"))
             descriptions.append(summary if status == "ok" and summary else paragraph(row))
         answers, replies, kind = _llm_judge(descriptions, s, cache_dir)

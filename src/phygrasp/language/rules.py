@@ -41,7 +41,7 @@ def _names(rng, obj: str, labels: list[str], materials: list[str]) -> str:
         return _pick(rng, ("the {o} is a single {m} {p}.", "this {o} is one {m} {p}."),
                      o=obj, m=materials[0], p=labels[0])
     items = enumerate_words([f"{article(m)} {m} {p}" for p, m in zip(labels, materials)])
-    n = _NUMBERS[len(labels)] if len(labels) < len(_NUMBERS) else str(len(labels))
+    n = _NUMBERS[len(labels)] if len(labels) < len(_NUMBERS) else "several"
     return _pick(rng, ("the {o} has {n} parts: {items}.", "this {o} consists of {items}.",
                        "the {o} is made of {items}."), o=obj, n=n, items=items)
 
@@ -55,7 +55,7 @@ def _density(rng, labels, density, ratio) -> str | None:
                            "the {h} has the highest density, the {l} the lowest."),
                      h=labels[hi], l=labels[lo])
     return _pick(rng, ("the {h} is the densest part.", "the {h} has the highest density.",
-                       "most of the density sits in the {h}."), h=labels[hi])
+                       "the {h} is made of the densest material."), h=labels[hi])
 
 
 def _friction(rng, labels, friction, gap) -> str | None:
