@@ -111,11 +111,15 @@ def two_part_object():
     return [handle, head]
 
 
-@pytest.mark.parametrize("com_shift", [(0, 0, 0), (0.003, -0.01, 0.002)])
-def test_body_mass_com_inertia_equal_the_instance(tmp_path, com_shift):
+@pytest.mark.parametrize("com_shift, inertia_extra", [(0, 0), (0.003, 0), (0, 0.08)])
+def test_body_mass_com_inertia_equal_the_instance(tmp_path, com_shift, inertia_extra):
+    """Also for instances whose COM or inertia differ from what the meshes give (e.g. a part's
+    hull used as its volume upstream): the body then carries the instance's values, not the meshes'."""
     parts = two_part_object()
     inst = instance_for(parts, [700.0, 7800.0], [0.5, 0.4], np.inf)
-    inst["com"] = (np.asarray(inst["com"]) + com_shift).tolist()  # an instance whose COM is not the parts'
+    inst["com"] = (np.asarray(inst["com"]) + com_shift).tolist()
+    inertia = np.reshape(inst["inertia"], (3, 3))
+    inst["inertia"] = (inertia + inertia_extra * np.diag(np.diag(inertia)[[1, 2, 0]])).ravel().tolist()
     files = convex_parts(parts, "hammer", tmp_path, {})
     client = pb.connect(pb.DIRECT)
     try:

@@ -13,10 +13,11 @@ never depends on the trials before it):
    (``lift_time``); hold (``hold_time``); optionally shake vertically (``shake_*``).
 5. Every step the contact normal forces between each pad and each part are summed (one finger's
    push on one part, over its manifold points); a part's peak load is the largest such push over
-   fingers and steps, the per-contact |f_n| the labeller bounds. A part whose peak exceeds its ``part_max_force``
-   -> ``broke``. The object's COM and orientation are tracked in the palm frame; moving more than
-   ``max_slip`` or turning more than ``max_rotation_deg`` from the start -> ``slipped``.
-   Both checks end the trial early (neither can be undone).
+   fingers and steps, the per-contact |f_n| the labeller bounds. A peak above the part's
+   ``part_max_force`` -> ``broke``. The object's COM and orientation are tracked in the palm frame;
+   moving more than ``max_slip`` or turning more than ``max_rotation_deg`` from the start ->
+   ``slipped``. Both end the trial at once (neither can be undone; slip is checked every
+   ``CHECK_EVERY`` steps).
 6. Otherwise ``success``. Exceptions or non-finite states -> ``sim_error``.
 """
 
@@ -47,8 +48,8 @@ DEFAULTS = {
     "clearance": 0.003,  # m, gap between each pad and its contact before closing
     "approach_tolerance": 0.0005,  # m, pad-object overlap at the start pose that counts as collision
     "close_speed": 0.03,  # m/s, finger closing speed before contact
-    "close_time": 0.2,  # s
-    "settle_time": 0.25,  # s
+    "close_time": 0.15,  # s (contact after ~(clearance - hull margin) / close_speed = 0.07 s)
+    "settle_time": 0.1,  # s
     "lift_height": 0.1,  # m
     "lift_time": 1.0,  # s
     "hold_time": 0.5,  # s
@@ -59,7 +60,7 @@ DEFAULTS = {
     "max_rotation_deg": 15.0,  # deg, rotation relative to the palm that counts as slipped
     "finger_mass": 0.05,  # kg per finger
 }
-CHECK_EVERY = 4  # steps between slip checks
+CHECK_EVERY = 8  # steps between slip checks (33 ms at 240 Hz)
 
 
 def options(cfg: Mapping) -> dict:
@@ -93,7 +94,7 @@ def run_trial(client: int, hull_files: list[Path], inertials: PartInertials, ins
     """Simulate one grasp of the object at contacts ``p1``, ``p2`` (object frame); one result row."""
     start = time.perf_counter()
     n_parts = len(hull_files)
-    peak = np.zeros(n_parts)
+    peak = [0.0] * n_parts
     result = {"success": False, "reason": "sim_error", "max_force_per_part": peak, "lift_height": 0.0}
     width = float(np.linalg.norm(p2 - p1))
     if width > gripper.max_width or width < gripper.min_width:
@@ -129,7 +130,7 @@ def _simulate(client, hull_files, inertials, instance, p1, p2, width, gripper, o
 
     local = (np.asarray(info[3]), np.asarray(pb.getMatrixFromQuaternion(info[4])).reshape(3, 3))
     com = np.asarray(instance["com"], float)
-    limit = np.asarray(instance["part_max_force"], float)
+    limit = [float(f) for f in instance["part_max_force"]]
     cos_max = np.cos(np.radians(opts["max_rotation_deg"]))
 
     def relative():
@@ -143,20 +144,24 @@ def _simulate(client, hull_files, inertials, instance, p1, p2, width, gripper, o
     n_lift = n_close + round(opts["settle_time"] / opts["time_step"])  # first step of the lift
     profile = [None] * n_close + _lift_profile(opts)
     squeeze(client, g, gripper, opts["close_speed"])
+    last = None
     for step, target in enumerate(profile):
         if step == n_close:
             pb.setGravity(0, 0, -opts["gravity"], physicsClientId=client)
         if step == n_lift:
             base = relative()[2]
-        if target is not None:
+        if target is not None and target != last:
             hold_lift(client, g, *target)
+            last = target
         pb.stepSimulation(physicsClientId=client)
-        load = np.zeros((len(peak), 3))  # per part, per gripper link (fingers are links 1 and 2)
+        push: dict[tuple[int, int], float] = {}  # (part, finger link) -> summed normal force
         for c in pb.getContactPoints(obj.body, g.body, physicsClientId=client):
-            load[c[3] + 1, c[4]] += c[9]
-        np.maximum(peak, load.max(1), out=peak)
-        if (peak > limit).any():
-            return {"reason": "broke"}
+            key = (c[3] + 1, c[4])
+            push[key] = push.get(key, 0.0) + c[9]
+        for (part, _), force in push.items():
+            peak[part] = max(peak[part], force)
+            if force > limit[part]:
+                return {"reason": "broke"}
         if step % CHECK_EVERY == 0 or step == len(profile) - 1:
             rel_com, rel_rot, pos = relative()
             if not np.isfinite(rel_com).all():
