@@ -10,12 +10,14 @@ import pytest
 from conftest import REPO
 
 pytestmark = pytest.mark.workflow
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile"),
-             "--configfile", str(REPO / "tests" / "ten_objects.yaml")]
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile")]
+CI_CONFIG = REPO / "tests" / "ten_objects.yaml"
 
 
-def snakemake(workdir, *args, check=True):
-    proc = subprocess.run([*SNAKEMAKE, "--directory", str(workdir), *args], capture_output=True, text=True, timeout=1800)
+def snakemake(workdir, *args, extra_config=(), check=True):
+    configs = [str(CI_CONFIG), *map(str, extra_config)]
+    proc = subprocess.run([*SNAKEMAKE, "--directory", str(workdir), "--configfile", *configs, *args],
+                          capture_output=True, text=True, timeout=1800)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}")
     return proc
@@ -45,6 +47,16 @@ def test_dag_produces_objects_instances_and_figures(ci_run):
     assert (ci_run / "results/logs/materials/sample_materials-0.log").read_text().count("done sample_materials") == 1
 
 
+def test_dag_labels_grasps_for_most_instances(ci_run):
+    grasps = pd.concat(pd.read_parquet(p) for p in sorted((ci_run / "results/grasps").glob("shard-*.parquet")))
+    rejects = pd.concat(pd.read_parquet(p) for p in sorted((ci_run / "results/grasps").glob("rejects-*.parquet")))
+    assert len(grasps) + len(rejects) == 40
+    assert len(grasps) >= 20, "most instances of the CI subset must get labels"
+    assert (grasps.n_positive >= 10).all()
+    assert set(rejects.reason) <= {"too_few_positives"}
+    assert len(list((ci_run / "results/figures/affordance_maps").glob("*.png"))) >= 1
+
+
 def test_rerun_after_success_does_nothing(ci_run):
     proc = snakemake(ci_run, "-n")
     assert "Nothing to be done" in proc.stdout + proc.stderr
@@ -53,11 +65,13 @@ def test_rerun_after_success_does_nothing(ci_run):
 def test_forcerun_one_stage_reruns_it_and_its_dependents_only(ci_run):
     rules = planned_rules(snakemake(ci_run, "-n", "--forcerun", "sample_materials"))
     assert {"sample_materials", "plot_dataset_stats"} <= rules
-    assert not rules & {"generate_objects", "read_objects", "merge_objects"}
+    assert not rules & {"generate_objects", "read_objects", "merge_objects", "sample_clouds"}
 
 
-def test_changing_a_stage_key_reruns_that_stage_only(ci_run):
-    rules = planned_rules(snakemake(ci_run, "-n", "--config", "materials={'configs_per_object': 5}"))
+def test_changing_a_stage_key_reruns_that_stage_only(ci_run, tmp_path):
+    override = tmp_path / "more_configs.yaml"
+    override.write_text("materials:\n  configs_per_object: 5\n")
+    rules = planned_rules(snakemake(ci_run, "-n", extra_config=[override]))
     assert "sample_materials" in rules
     assert not rules & {"generate_objects", "read_objects", "merge_objects"}
 
@@ -73,5 +87,6 @@ def test_every_job_has_a_child_run_under_one_parent(ci_run):
     assert len(parents) == 1 and parents[0].info.status == "FINISHED"
     children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
     stages = {r.data.tags["stage"] for r in children}
-    assert {"generate_objects", "read_objects", "merge_objects", "sample_materials", "plot_dataset_stats"} <= stages
+    assert {"generate_objects", "read_objects", "merge_objects", "sample_materials", "plot_dataset_stats",
+            "sample_clouds", "label_grasps", "plot_affordance_maps"} <= stages
     assert all(r.info.status == "FINISHED" for r in children)

@@ -45,3 +45,16 @@ def job(smk, stage: str):
     log.info("done %s in %.2f s", stage, seconds)
     run.log_metrics({"wall_time_s": seconds})
     run.end("FINISHED")
+
+
+def progress_logger(log: logging.Logger, what: str, every_s: float = 10.0):
+    """A ``progress(done, total)`` callback that logs counts at most every ``every_s`` seconds."""
+    last = [time.perf_counter()]
+
+    def progress(done: int, total: int) -> None:
+        now = time.perf_counter()
+        if done == total or now - last[0] >= every_s:
+            last[0] = now
+            log.info("%d/%d %s (%.0f%%)", done, total, what, 100.0 * done / max(total, 1))
+
+    return progress

@@ -29,3 +29,5 @@ properties:
     $section: materials.schema.yaml
   gripper:
     $section: gripper.schema.yaml
+  grasps:
+    $section: grasps.schema.yaml

@@ -1,0 +1,62 @@
+# Grasps: per-object surface clouds, then per-instance analytical labels (docs/force-model.md).
+
+GRASP = config["grasps"]
+LABEL_PARAMS = {k: v for k, v in GRASP.items() if k not in ("n_points", "n_figures")} | {"gravity": config["gravity"]}
+
+
+rule sample_clouds:
+    input:
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+    output:
+        "results/clouds/shard-{shard}.parquet",
+    params:
+        n_points=GRASP["n_points"],
+        seed=config["seed"],
+    log:
+        "results/logs/grasps/sample_clouds-{shard}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/sample_clouds.py"
+
+
+rule label_grasps:
+    input:
+        instances="results/instances/shard-{shard}.parquet",
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+        clouds="results/clouds/shard-{shard}.parquet",
+    output:
+        grasps="results/grasps/shard-{shard}.parquet",
+        rejects="results/grasps/rejects-{shard}.parquet",
+    params:
+        gripper=config["gripper"],
+        label=LABEL_PARAMS,
+        seed=config["seed"],
+    log:
+        "results/logs/grasps/label_grasps-{shard}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/label_grasps.py"
+
+
+rule plot_affordance_maps:
+    input:
+        grasps="results/grasps/shard-0.parquet",
+        clouds="results/clouds/shard-0.parquet",
+    output:
+        report(directory("results/figures/affordance_maps"), patterns=["{name}.png"],
+               caption="../report/affordance_maps.rst", category="Dataset"),
+    params:
+        n_figures=GRASP["n_figures"],
+    log:
+        "results/logs/grasps/plot_affordance_maps.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/plot_affordance_maps.py"
+
+
+ALL_TARGETS += shard_paths("results/grasps/shard-{shard}.parquet") + rules.plot_affordance_maps.output

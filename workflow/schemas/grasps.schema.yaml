@@ -1,0 +1,13 @@
+type: object
+additionalProperties: false
+description: analytical grasp labels (docs/force-model.md)
+properties:
+  n_points: {type: integer, minimum: 16, default: 2048, description: surface cloud points per object}
+  n_samples: {type: integer, minimum: 1, default: 1000, description: candidate first contacts sampled per instance}
+  max_pairs: {type: integer, minimum: 1, default: 200, description: positives kept, and negatives kept, per instance (a random subset)}
+  min_positives: {type: integer, minimum: 0, default: 10, description: instances with fewer feasible candidates are rejected}
+  affordance_sigma_rel: {type: number, exclusiveMinimum: 0, default: 0.05, description: Gaussian sigma of the affordance map as a fraction of the bounding-box diagonal}
+  disturbance_tilt_deg: {type: number, minimum: 0, maximum: 90, default: 10.0, description: gravity is also resisted tilted by +-this about x and y (the shake); 0 = gravity only}
+  solver_max_iter: {type: integer, minimum: 1, default: 100, description: clarabel iteration cap per solve}
+  solver_time_limit_s: {type: number, exclusiveMinimum: 0, default: 30.0, description: clarabel time limit per solve (generous, so labels never depend on machine load)}
+  n_figures: {type: integer, minimum: 0, default: 6, description: instances drawn in results/figures/affordance_maps/}
