@@ -118,3 +118,10 @@ def test_rules_ties_are_broken_deterministically_by_seed():
     assert hard_ids(0) != hard_ids(1)
     assert hard_ids(0) == {r["instance_id"] for r in judge_hard_set(
         splits, language, table.take(np.arange(19, -1, -1)), cfg, 0, None).to_pylist() if r["hard"]}
+
+
+def test_empty_test_set_judges_nothing():
+    table = many_instances(n_objects=2, per_object=1)
+    splits = split_instances(table, {"split": {"train": 1.0, "val": 0.0, "test": 0.0}}, 0)
+    out = judge_hard_set(splits, summarise_instances(table, {}, 0, None), table, {}, 0, None)
+    assert out.column("hard").to_pylist() == [False, False] and out.column("judge_answer").null_count == 2

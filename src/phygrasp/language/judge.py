@@ -95,6 +95,8 @@ def hard_scores(instances: pa.Table, common_materials: set[str]) -> np.ndarray:
     4. fragile: (5 - the most fragile part's level) / 4;
     5. specific guidance: 1 - entropy / log(n_parts) of the grasp probabilities (0 without them).
     """
+    if instances.num_rows == 0:
+        return np.zeros(0)
     material, starts = _ragged(instances, "part_material")
     n = np.diff(np.append(starts, material.size))
     friction = _ragged(instances, "part_friction")[0]
@@ -132,7 +134,7 @@ def _llm_judge(descriptions: list[str], s: dict, cache_dir: Path | None):
         for i, r in zip(again, retry):
             replies[i] = r
             answers[i] = parse_judge_reply(r.text) if r.status == "ok" else "failed"
-    return answers, [r.text if r.status == "ok" else r.status for r in replies], backend.backend
+    return answers, [r.text if r.status == "ok" else r.status for r in replies]
 
 
 def judge_hard_set(splits: pa.Table, language: pa.Table, instances: pa.Table, cfg: dict, seed: int,
@@ -167,7 +169,7 @@ def judge_hard_set(splits: pa.Table, language: pa.Table, instances: pa.Table, cf
         for t, row in zip(test_ids, test_rows.to_pylist()):
             summary, status = summaries.get(t, (None, "missing"))
             descriptions.append(summary if status == "ok" and summary else paragraph(row))
-        answers, replies, kind = _llm_judge(descriptions, s, cache_dir)
+        answers, replies = _llm_judge(descriptions, s, cache_dir)
         hard = np.array([a == "A" for a in answers], dtype=bool)
         judged_scores = [None] * len(test)
     for j, i in enumerate(test):
