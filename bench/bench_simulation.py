@@ -55,7 +55,11 @@ def main() -> None:
     ap.add_argument("--instances", type=int, default=2, help="material instances per object")
     ap.add_argument("--force-base", type=float, default=10.0, help="fragility limit = base ** level (N)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--agreement", action="store_true", help="simulate analytical positives and negatives instead")
+    ap.add_argument("--normals", action="store_true", help="agreement: pass the labels' contact normals")
     args = ap.parse_args()
+    if args.agreement:
+        return agreement(args)
 
     gripper = Gripper()
     cfg = options({})
@@ -115,6 +119,48 @@ def main() -> None:
         print(f"full-protocol (successful) trials alone: {1 / np.mean(success):.1f} trials/s by wall clock")
     print(f"wall clock for the whole benchmark: {time.perf_counter() - wall:.1f} s")
     print(f"trials/s per core including load + cold decomposition: {n_trials / (t_sim + t_load + t_cold):.1f}")
+
+
+def agreement(args) -> None:
+    """Analytical positives vs negatives in simulation (issue 7's agreement check), per reason."""
+    import pyarrow as pa
+
+    from phygrasp.grasps import label_instances, sample_clouds
+
+    gripper, cfg = Gripper(), options({})
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for category in args.categories:
+            write_object(generate_object(category, 0, args.seed), tmp / "data_v0")
+        ids = sorted(p.name for p in (tmp / "data_v0").iterdir())
+        objects, _ = build_objects(tmp / "data_v0", ids, tmp / "objects", "meshes", {}, 1.0, "synthetic")
+        materials = load_materials()
+        rows = [sample_instance(r, k, materials, args.seed, True, 0.0, args.force_base)
+                for r in objects.to_pylist() for k in range(args.instances)]
+        from phygrasp.schemas import INSTANCES
+
+        instances = pa.Table.from_pylist([{**r, "part_preference": [1.0 / len(r["part_mass"])] * len(r["part_mass"])}
+                                          for r in rows], schema=INSTANCES)
+        clouds = sample_clouds(objects, tmp / "objects", 2048, args.seed)
+        grasps, rejects, _ = label_instances(instances, objects, tmp / "objects", clouds, gripper, {}, args.seed)
+        by_id = {r["instance_id"]: r for r in rows}
+        obj_rows = {r["object_id"]: r for r in objects.to_pylist()}
+        tally = collections.defaultdict(collections.Counter)
+        for g in grasps.to_pylist():
+            inst = by_id[g["instance_id"]]
+            parts = load_parts(tmp / "objects", obj_rows[inst["object_id"]])
+            for label in ("pos", "neg"):
+                k = min(args.pairs, len(g[f"{label}_p1"]))
+                pairs, normals = (np.stack([np.asarray(g[f"{label}_{a}1"][:k]), np.asarray(g[f"{label}_{a}2"][:k])], 1)
+                                  for a in "pn")
+                why = g["neg_reason"][:k] if label == "neg" else ["feasible"] * k
+                results = simulate_pairs(parts, inst, pairs, gripper, cfg, tmp / "cache", normals if args.normals else None)
+                for reason, result in zip(why, results):
+                    tally[(label, reason)][result["reason"]] += 1
+        print(f"{len(grasps)} labelled instances, {len(rejects)} rejected")
+        for (label, reason), counts in sorted(tally.items()):
+            n = sum(counts.values())
+            print(f"{label:8s} {reason:22s} n={n:4d} sim success {counts['success'] / n:6.1%}  {dict(counts)}")
 
 
 if __name__ == "__main__":

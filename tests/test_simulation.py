@@ -236,3 +236,18 @@ def test_decomposition_is_cached_per_object_and_mesh(tmp_path, monkeypatch):
     moved.apply_translation([0.001, 0, 0])
     assert convex_parts([moved], "L", tmp_path, {})[0].parent != first[0].parent
     assert convex_parts(parts, "L", tmp_path, {"coacd_threshold": 0.1})[0].parent != first[0].parent
+
+
+def test_pads_start_where_they_touch_the_labelled_contacts():
+    """With normals, each pad centre sits at p + r n (backed off along the axis by the clearance),
+    so a pad closing along the axis first touches the surface exactly at p."""
+    from phygrasp.simulation.gripper_sim import pad_centres, pair_frame
+
+    p1, p2 = np.array([0.0, 0.0, 0.0]), np.array([0.04, 0.01, 0.0])
+    n1, n2 = np.array([-1.0, 0.3, 0.0]), np.array([1.0, 0.2, 0.1])
+    frame, mid = pair_frame(p2 - p1), (p1 + p2) / 2
+    c1, c2 = pad_centres(p1, p2, n1, n2, 0.01, 0.0, frame)
+    np.testing.assert_allclose(frame @ c1 + mid, p1 + 0.01 * n1 / np.linalg.norm(n1), atol=1e-12)
+    np.testing.assert_allclose(frame @ c2 + mid, p2 + 0.01 * n2 / np.linalg.norm(n2), atol=1e-12)
+    b1, b2 = pad_centres(p1, p2, None, None, 0.01, 0.003, frame)  # on the axis, backed off
+    np.testing.assert_allclose([b1, b2], [[-0.0256155, 0, 0], [0.0256155, 0, 0]], atol=1e-6)

@@ -48,17 +48,33 @@ class GripperBody:
     frame: np.ndarray  # palm rotation (x along the pair axis), world frame
 
 
+def pad_centres(p1, p2, n1, n2, radius: float, clearance: float, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start positions of the two pad centres in the palm frame (origin at the pairs' midpoint).
+
+    A pad closing along the axis touches a surface of outward normal n where its centre is at
+    p + radius * n, so that is where each pad is placed, then backed off ``clearance`` along the
+    axis: the first touch is then exactly at the contact the labeller assumed. Without normals,
+    the pads sit on the axis (the contact is exact where the surface faces the axis).
+    """
+    mid, axis = (p1 + p2) / 2, (p2 - p1) / np.linalg.norm(p2 - p1)
+    n1 = -axis if n1 is None else n1 / np.linalg.norm(n1)
+    n2 = axis if n2 is None else n2 / np.linalg.norm(n2)
+    c1 = frame.T @ (p1 + radius * n1 - mid) - [clearance, 0, 0]
+    c2 = frame.T @ (p2 + radius * n2 - mid) + [clearance, 0, 0]
+    return c1, c2
+
+
 def build_gripper(client: int, gripper: Gripper, p1: np.ndarray, p2: np.ndarray, clearance: float,
-                  finger_mass: float) -> GripperBody:
-    """Pads on the p1-p2 axis, each ``clearance`` outside its contact; fingers open, not moving."""
+                  finger_mass: float, n1: np.ndarray | None = None, n2: np.ndarray | None = None) -> GripperBody:
+    """Pads ``clearance`` outside contacts p1, p2 (outward normals n1, n2 if known) on the p1-p2
+    axis; fingers open, not moving."""
     from scipy.spatial.transform import Rotation
 
-    mid, axis = (p1 + p2) / 2, p2 - p1
-    half = np.linalg.norm(axis) / 2
-    frame = pair_frame(axis)
+    mid = (p1 + p2) / 2
+    frame = pair_frame(p2 - p1)
     r = gripper.contact_radius
     pad = pb.createCollisionShape(pb.GEOM_SPHERE, radius=r, physicsClientId=client)
-    offset = half + clearance + r  # pad centre's distance from the midpoint
+    c1, c2 = pad_centres(p1, p2, n1, n2, r, clearance, frame)
     body = pb.createMultiBody(
         baseMass=0.0,
         baseCollisionShapeIndex=-1,
@@ -66,7 +82,7 @@ def build_gripper(client: int, gripper: Gripper, p1: np.ndarray, p2: np.ndarray,
         linkMasses=[PALM_MASS, finger_mass, finger_mass],
         linkCollisionShapeIndices=[-1, pad, pad],
         linkVisualShapeIndices=[-1, -1, -1],
-        linkPositions=[[0, 0, 0], [-offset, 0, 0], [offset, 0, 0]],
+        linkPositions=[[0, 0, 0], c1.tolist(), c2.tolist()],
         linkOrientations=[Rotation.from_matrix(frame).as_quat().tolist(), [0, 0, 0, 1], [0, 0, 0, 1]],
         linkInertialFramePositions=[[0, 0, 0]] * 3,
         linkInertialFrameOrientations=[[0, 0, 0, 1]] * 3,

@@ -5,8 +5,8 @@ never depends on the trials before it):
 
 1. Refuse a pair wider than the gripper's opening (``too_wide``) or narrower than its closed width
    (``too_narrow``) without simulating.
-2. Build the object (world frame = object frame) and the gripper with its pads on the pair axis,
-   ``clearance`` outside the contacts. Pads overlapping the object here -> ``collision_on_approach``.
+2. Build the object (world frame = object frame) and the gripper with its pads ``clearance``
+   outside the contacts along the pair axis (touching exactly at them when normals are given). Pads overlapping the object here -> ``collision_on_approach``.
 3. Close (``close_time``) with gravity off: the object floats in place, as if on a support that is
    taken away once the squeeze is established; there is no table at any time.
 4. Gravity on; settle (``settle_time``); lift the palm ``lift_height`` along a smooth cosine profile
@@ -90,8 +90,9 @@ def _lift_profile(opts: dict) -> list[tuple[float, float]]:
 
 
 def run_trial(client: int, hull_files: list[Path], inertials: PartInertials, instance: Mapping,
-              p1: np.ndarray, p2: np.ndarray, gripper: Gripper, opts: dict) -> dict:
-    """Simulate one grasp of the object at contacts ``p1``, ``p2`` (object frame); one result row."""
+              p1: np.ndarray, p2: np.ndarray, gripper: Gripper, opts: dict, n1=None, n2=None) -> dict:
+    """Simulate one grasp of the object at contacts ``p1``, ``p2`` (object frame; outward normals
+    ``n1``, ``n2`` if known, see ``gripper_sim.pad_centres``); one result row."""
     start = time.perf_counter()
     n_parts = len(hull_files)
     peak = [0.0] * n_parts
@@ -101,7 +102,7 @@ def run_trial(client: int, hull_files: list[Path], inertials: PartInertials, ins
         result["reason"] = "too_wide" if width > gripper.max_width else "too_narrow"
         return _finish(result, start)
     try:
-        result.update(_simulate(client, hull_files, inertials, instance, p1, p2, width, gripper, opts, peak))
+        result.update(_simulate(client, hull_files, inertials, instance, (p1, p2, n1, n2), width, gripper, opts, peak))
     except (pb.error, RuntimeError, ValueError, FloatingPointError) as exc:
         log.warning("trial of %s failed in the simulator: %s", instance.get("instance_id"), exc)
     return _finish(result, start)
@@ -113,14 +114,15 @@ def _finish(result: dict, start: float) -> dict:
     return result
 
 
-def _simulate(client, hull_files, inertials, instance, p1, p2, width, gripper, opts, peak) -> dict:
+def _simulate(client, hull_files, inertials, instance, contacts, width, gripper, opts, peak) -> dict:
     pb.resetSimulation(physicsClientId=client)
     pb.setPhysicsEngineParameter(fixedTimeStep=opts["time_step"], numSolverIterations=opts["solver_iterations"],
                                  deterministicOverlappingPairs=1, physicsClientId=client)
     pb.setGravity(0, 0, 0, physicsClientId=client)
     obj = build_object(client, hull_files, inertials, instance["part_friction"])
     clearance = min(opts["clearance"], (gripper.max_width - width) / 2)
-    g = build_gripper(client, gripper, p1, p2, clearance, opts["finger_mass"])
+    p1, p2, n1, n2 = contacts
+    g = build_gripper(client, gripper, p1, p2, clearance, opts["finger_mass"], n1, n2)
 
     info = pb.getDynamicsInfo(obj.body, -1, physicsClientId=client)
     pb.performCollisionDetection(physicsClientId=client)
@@ -174,8 +176,12 @@ def _simulate(client, hull_files, inertials, instance, p1, p2, width, gripper, o
 
 
 def simulate_pairs(parts: list[trimesh.Trimesh], instance: Mapping, pairs: np.ndarray, gripper: Gripper,
-                   cfg: Mapping, cache_dir: Path) -> list[dict]:
+                   cfg: Mapping, cache_dir: Path, normals: np.ndarray | None = None) -> list[dict]:
     """Simulate every contact pair ``pairs`` (n, 2, 3) on one instance; one result dict per pair.
+
+    ``normals`` (n, 2, 3), the outward surface normals at the contacts, when known (analytical
+    labels have them): the pads then first touch exactly at the contacts; without them the pads
+    sit on the pair axis.
 
     Each dict: success (bool), reason (one of ``REASONS``), max_force_per_part (N, per part, peak
     summed pad normal force), lift_height (m the object rose from the start of the lift to the end),
@@ -185,8 +191,10 @@ def simulate_pairs(parts: list[trimesh.Trimesh], instance: Mapping, pairs: np.nd
     hull_files = convex_parts(parts, instance["object_id"], cache_dir, cfg)
     inertials = part_inertials(parts, instance)
     pairs = np.asarray(pairs, float).reshape(-1, 2, 3)
+    normals = [(None, None)] * len(pairs) if normals is None else np.asarray(normals, float).reshape(-1, 2, 3)
     client = pb.connect(pb.DIRECT)
     try:
-        return [run_trial(client, hull_files, inertials, instance, a, b, gripper, opts) for a, b in pairs]
+        return [run_trial(client, hull_files, inertials, instance, p[0], p[1], gripper, opts, n[0], n[1])
+                for p, n in zip(pairs, normals)]
     finally:
         pb.disconnect(physicsClientId=client)
