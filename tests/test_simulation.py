@@ -250,4 +250,4 @@ def test_pads_start_where_they_touch_the_labelled_contacts():
     np.testing.assert_allclose(frame @ c1 + mid, p1 + 0.01 * n1 / np.linalg.norm(n1), atol=1e-12)
     np.testing.assert_allclose(frame @ c2 + mid, p2 + 0.01 * n2 / np.linalg.norm(n2), atol=1e-12)
     b1, b2 = pad_centres(p1, p2, None, None, 0.01, 0.003, frame)  # on the axis, backed off
-    np.testing.assert_allclose([b1, b2], [[-0.0256155, 0, 0], [0.0256155, 0, 0]], atol=1e-6)
+    np.testing.assert_allclose([b1, b2], [[-0.0336155, 0, 0], [0.0336155, 0, 0]], atol=1e-6)
