@@ -57,6 +57,17 @@ def test_dag_labels_grasps_for_most_instances(ci_run):
     assert len(list((ci_run / "results/figures/affordance_maps").glob("*.png"))) >= 1
 
 
+def test_dag_summarises_splits_and_judges_labelled_instances(ci_run):
+    grasps = pd.concat(pd.read_parquet(p, columns=["instance_id"]) for p in sorted((ci_run / "results/grasps").glob("shard-*.parquet")))
+    splits = pd.read_parquet(ci_run / "results/splits/splits.parquet")
+    assert sorted(splits.instance_id) == sorted(grasps.instance_id)
+    assert set(splits.split) <= {"train", "val", "test"} and (splits.split == "test").any()
+    assert not splits[splits.split != "test"].hard.any() and splits[splits.split == "test"].hard.any()
+    language = pd.concat(pd.read_parquet(p) for p in sorted((ci_run / "results/language").glob("shard-*.parquet")))
+    assert len(language) == 40 and (language.status == "ok").all()
+    assert language.summary.str.len().min() > 20
+
+
 def test_rerun_after_success_does_nothing(ci_run):
     proc = snakemake(ci_run, "-n")
     assert "Nothing to be done" in proc.stdout + proc.stderr
@@ -88,5 +99,6 @@ def test_every_job_has_a_child_run_under_one_parent(ci_run):
     children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
     stages = {r.data.tags["stage"] for r in children}
     assert {"generate_objects", "read_objects", "merge_objects", "sample_materials", "plot_dataset_stats",
-            "sample_clouds", "label_grasps", "plot_affordance_maps"} <= stages
+            "sample_clouds", "label_grasps", "plot_affordance_maps", "summarise_instances", "split_instances",
+            "judge_hard_set"} <= stages
     assert all(r.info.status == "FINISHED" for r in children)

@@ -104,6 +104,18 @@ def read_table(path, schema: pa.Schema) -> pa.Table:
     return table
 
 
+def read_tables(paths, schema: pa.Schema, columns=None, keep_ids=None, id_column: str | None = None) -> pa.Table:
+    """Concatenate shard files of one schema; optionally only ``columns`` and only the rows whose
+    id (the schema's first column unless ``id_column``) is in ``keep_ids``."""
+    import pyarrow.compute as pc
+
+    tables = [read_table(p, schema) for p in paths]
+    table = pa.concat_tables(tables) if tables else schema.empty_table()
+    if keep_ids is not None:
+        table = table.filter(pc.is_in(table.column(id_column or schema.names[0]), value_set=pa.array(keep_ids)))
+    return table.select(columns) if columns else table
+
+
 # --- surface point clouds (per object; geometry only) -------------------------------------------
 vec3f = pa.list_(pa.float32(), 3)
 

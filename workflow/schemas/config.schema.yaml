@@ -31,3 +31,5 @@ properties:
     $section: gripper.schema.yaml
   grasps:
     $section: grasps.schema.yaml
+  language:
+    $section: language.schema.yaml

@@ -1,0 +1,61 @@
+# Language: instance paragraphs and summaries (per shard), the train/val/test split of labelled
+# instances, and the hard set judged on the test set.
+
+LANGUAGE = config["language"]
+LLM_CACHE = "results/language/cache"  # replies keyed on (backend, model, prompt): reruns cost no calls
+
+
+rule summarise_instances:
+    input:
+        "results/instances/shard-{shard}.parquet",
+    output:
+        "results/language/shard-{shard}.parquet",
+    params:
+        language=LANGUAGE,
+        cache_dir=LLM_CACHE,
+        seed=config["seed"],
+    log:
+        "results/logs/language/summarise_instances-{shard}.log",
+    conda:
+        "../envs/language.yaml"
+    script:
+        "../scripts/summarise_instances.py"
+
+
+rule split_instances:
+    input:
+        instances=shard_paths("results/instances/shard-{shard}.parquet"),
+        grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+    output:
+        "results/splits/unjudged.parquet",
+    params:
+        language=LANGUAGE,
+        seed=config["seed"],
+    log:
+        "results/logs/language/split_instances.log",
+    conda:
+        "../envs/language.yaml"
+    script:
+        "../scripts/split_instances.py"
+
+
+rule judge_hard_set:
+    input:
+        splits="results/splits/unjudged.parquet",
+        instances=shard_paths("results/instances/shard-{shard}.parquet"),
+        language=shard_paths("results/language/shard-{shard}.parquet"),
+    output:
+        "results/splits/splits.parquet",
+    params:
+        language=LANGUAGE,
+        cache_dir=LLM_CACHE,
+        seed=config["seed"],
+    log:
+        "results/logs/language/judge_hard_set.log",
+    conda:
+        "../envs/language.yaml"
+    script:
+        "../scripts/judge_hard_set.py"
+
+
+ALL_TARGETS += rules.judge_hard_set.output

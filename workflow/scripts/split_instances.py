@@ -1,0 +1,12 @@
+from phygrasp.language import split_instances
+from phygrasp.schemas import GRASPS, INSTANCES, SPLITS, read_tables, write_table
+from phygrasp.workflow import job
+
+smk = snakemake  # noqa: F821
+with job(smk, "split_instances") as run:
+    # only instances that got analytical labels enter the dataset (the rest are grasps rejects)
+    labelled = read_tables(smk.input.grasps, GRASPS, columns=["instance_id"]).column("instance_id")
+    instances = read_tables(smk.input.instances, INSTANCES, keep_ids=labelled)
+    splits = split_instances(instances, smk.params.language, smk.params.seed)
+    write_table(splits, smk.output[0], SPLITS)
+    run.log_metrics({f"n_{s}": splits.column("split").to_pylist().count(s) for s in ("train", "val", "test")})
