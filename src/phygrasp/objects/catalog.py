@@ -99,9 +99,8 @@ def read_shard(root: Path, shard: int, n_shards: int, out_table: Path, out_rejec
 
 def merge_shards(tables: list[Path], out: Path, schema: pa.Schema, sort_key: str) -> int:
     """Concatenate shard tables into one, sorted by ``sort_key``; returns the row count."""
-    from phygrasp.schemas import read_table, write_table
+    from phygrasp.schemas import read_tables, write_table
 
-    merged = pa.concat_tables([read_table(p, schema) for p in tables]) if tables else schema.empty_table()
-    merged = merged.sort_by(sort_key)
+    merged = read_tables(tables, schema).sort_by(sort_key)
     write_table(merged, out, schema)
     return merged.num_rows
