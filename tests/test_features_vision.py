@@ -1,0 +1,154 @@
+"""PointNeXt-S through openpoints on CPU: shapes, pretraining, extraction, checkpoints, probes."""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from phygrasp.features import probe, vision
+from phygrasp.features._openpoints import AttrDict
+from phygrasp.features.toyshapes import make_objects
+
+
+def _small(model_cfg, width=16):
+    cfg = copy.deepcopy(model_cfg)
+    cfg["encoder_args"]["width"] = width
+    return cfg
+
+
+SMALL = {"seg_model": _small(vision.SEG_MODEL), "cls_model": _small(vision.CLS_MODEL), "points_per_pass": 128, "epochs": 6, "batch_size": 6, "lr": 3e-3, "threads": 2}
+
+
+@pytest.fixture(scope="module")
+def toy():
+    return make_objects(4, seed=0, n_points=256)
+
+
+@pytest.fixture(scope="module")
+def trained(toy, tmp_path_factory):
+    clouds, labels = toy
+    out = tmp_path_factory.mktemp("vision")
+    curve = []
+    metrics = vision.pretrain_vision(clouds, labels, SMALL, seed=3, out_dir=out, log_metric=lambda k, v, s: curve.append((k, v, s)))
+    return out, metrics, curve
+
+
+def test_default_models_forward_on_cpu_with_paper_sizes():
+    torch.manual_seed(0)
+    seg = vision.build_model(vision.SEG_MODEL, 8).eval()
+    cls = vision.build_model(vision.CLS_MODEL, 4).eval()
+    xyz = np.random.default_rng(0).normal(size=(2, 512, 3)).astype(np.float32)
+    normals = xyz / np.linalg.norm(xyz, axis=-1, keepdims=True)
+    pos, seg_x, cls_x = vision.model_inputs(xyz, normals)
+    assert seg_x.shape == (2, 7, 512) and cls_x.shape == (2, 3, 512)
+    with torch.no_grad():
+        assert vision.local_features(seg, pos, seg_x).shape == (2, 64, 512)
+        assert vision.global_features(cls, pos, cls_x).shape == (2, 1024)
+        assert seg(AttrDict(pos=pos, x=seg_x)).shape == (2, 8, 512)
+        assert cls(AttrDict(pos=pos, x=cls_x)).shape == (2, 4)
+
+
+def test_inputs_are_normalised_with_height():
+    xyz = np.random.default_rng(1).uniform(0, 0.2, size=(3, 100, 3)).astype(np.float32) + 5.0
+    pos, seg_x, _ = vision.model_inputs(xyz, np.zeros_like(xyz))
+    np.testing.assert_allclose(pos.mean(1).numpy(), 0, atol=1e-5)
+    np.testing.assert_allclose(pos.norm(dim=-1).amax(1).numpy(), 1, atol=1e-5)
+    height = seg_x[:, 6].numpy()
+    np.testing.assert_allclose(height.min(1), 0, atol=1e-6)
+    np.testing.assert_allclose(height, pos[..., 2].numpy() - pos[..., 2].numpy().min(1, keepdims=True), atol=1e-6)
+
+
+def test_pretraining_drives_losses_down_and_writes_safetensors(trained):
+    out, metrics, curve = trained
+    assert metrics["n_train"] == 12 and metrics["n_test"] == 4 and metrics["n_part_labels"] == 8
+    for kind in ("seg", "cls"):
+        losses = [v for k, v, _ in curve if k == f"pretrain_{kind}_loss"]
+        assert len(losses) == SMALL["epochs"]
+        assert losses[-1] < 0.8 * losses[0], (kind, losses)
+    assert 0 <= metrics["seg_cat_miou"] <= 1 and 0 <= metrics["cls_accuracy"] <= 1
+    assert (out / "seg.safetensors").exists() and (out / "cls.safetensors").exists()
+    meta = json.loads((out / "vision_config.json").read_text())
+    assert len(meta["part_vocabulary"]) == 8 and meta["categories"] == ["bottle", "hammer", "lamp", "table"]
+    assert not list(out.glob("*.pt*"))  # no pickles
+
+
+def test_pretraining_uses_only_the_train_split(toy, tmp_path):
+    """Changing test-split clouds must not change the trained weights."""
+    clouds, labels = toy
+    cfg = {**SMALL, "epochs": 1}
+    a = vision.pretrain_vision(clouds, labels, cfg, seed=1, out_dir=tmp_path / "a")
+    test_rows = np.flatnonzero(labels["split"].to_numpy() == "test")
+    xyz = clouds.column("xyz").to_pylist()
+    for i in test_rows:
+        xyz[i] = (np.asarray(xyz[i]) * 1.5).tolist()
+    import pyarrow as pa
+
+    changed = clouds.set_column(clouds.schema.get_field_index("xyz"), "xyz", pa.array(xyz, clouds.schema.field("xyz").type))
+    b = vision.pretrain_vision(changed, labels, cfg, seed=1, out_dir=tmp_path / "b")
+    from safetensors.torch import load_file
+
+    for name in ("seg", "cls"):
+        wa, wb = load_file(str(tmp_path / "a" / f"{name}.safetensors")), load_file(str(tmp_path / "b" / f"{name}.safetensors"))
+        assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert a["seg_loss_first"] == b["seg_loss_first"]
+
+
+def test_extract_vision_shapes_determinism_and_parquet(trained, toy, tmp_path):
+    out, _, _ = trained
+    clouds, labels = toy
+    g1, l1, ids = vision.extract_vision(clouds, out, SMALL)
+    g2, l2, _ = vision.extract_vision(clouds, out, SMALL)
+    assert ids == labels["object_id"].tolist()
+    assert g1.shape == (16, 256) and g1.dtype == np.float32  # width 16 -> 16 * 2**4
+    assert l1.shape == (16, 256, 16) and l1.dtype == np.float16
+    np.testing.assert_array_equal(g1, g2)
+    np.testing.assert_array_equal(l1, l2)
+    assert np.isfinite(l1.astype(np.float32)).all() and l1.std() > 0
+    # the features of one object do not depend on the other objects in the table
+    g_one, l_one, _ = vision.extract_vision(clouds.slice(5, 1), out, SMALL)
+    np.testing.assert_allclose(g_one[0], g1[5], atol=1e-4)
+    np.testing.assert_allclose(l_one[0].astype(np.float32), l1[5].astype(np.float32), atol=1e-2)
+    path = tmp_path / "vision-000.parquet"
+    vision.write_vision_features(path, ids, g1, l1)
+    rid, rg, rl = vision.read_vision_features(path)
+    assert rid == ids
+    np.testing.assert_array_equal(rg, g1)
+    np.testing.assert_array_equal(rl, l1)
+
+
+def test_official_checkpoint_loading(tmp_path):
+    torch.manual_seed(0)
+    src = vision.build_model(vision.CLS_MODEL, 40)
+    torch.save({"model": {f"module.{k}": v for k, v in src.state_dict().items()}, "epoch": 3}, tmp_path / "official.pth")
+    dst = vision.build_model(vision.CLS_MODEL, 7)  # a different head: ignored for features
+    vision.load_official(dst, tmp_path / "official.pth")
+    s, d = src.state_dict(), dst.state_dict()
+    assert all(torch.equal(s[k], d[k]) for k in d if k.startswith("encoder."))
+    wrong = vision.build_model(_small(vision.CLS_MODEL, 32), 7)
+    with pytest.raises(ValueError, match="does not fit"):
+        vision.load_official(wrong, tmp_path / "official.pth")
+
+
+def test_seg_miou_by_hand():
+    vocab = [("a", "x"), ("a", "y"), ("b", "z")]
+    gt = np.array([[0, 0, 1, 1], [2, 2, 2, 2]])
+    pred = np.array([[0, 1, 1, 1], [2, 2, 2, 2]])
+    m = vision.seg_miou(pred, gt, ["a", "b"], vocab)
+    # object a: IoU(x) = 1/2, IoU(y) = 2/3 ; object b: 1
+    assert m["per_category_miou"]["a"] == pytest.approx((0.5 + 2 / 3) / 2)
+    assert m["cat_miou"] == pytest.approx(((0.5 + 2 / 3) / 2 + 1) / 2)
+
+
+def test_linear_probe_separable_and_chance():
+    rng = np.random.default_rng(0)
+    y = np.repeat([0, 1, 2], 40)
+    x = rng.normal(size=(120, 5)) + 4 * np.eye(5)[y]
+    split = np.where(np.arange(120) % 4 == 0, "test", "train")
+    res = probe.linear_probe(x, y, split)
+    assert res["accuracy"] > 0.95 and res["chance"] == pytest.approx(1 / 3)
+    noise = probe.linear_probe(rng.normal(size=(120, 5)), y, split)
+    assert noise["accuracy"] < 0.7
+    pts, lab, sp = probe.sample_points(rng.normal(size=(3, 50, 4)), np.zeros((3, 50)), ["train", "test", "train"], 10, 0, ["a", "b", "c"])
+    assert pts.shape == (30, 4) and (sp == "test").sum() == 10
