@@ -29,3 +29,46 @@ gripper:
   min_width: 0.0           # m
   grip_force: 20.0         # N per finger, force-controlled squeeze
   contact_radius: 0.01     # m, soft-finger pad radius
+
+grasps:                    # analytical labels, docs/force-model.md
+  n_points: 2048           # surface cloud points per object
+  n_samples: 1000          # candidate first contacts per instance
+  max_pairs: 200           # positives and negatives kept per instance (random subsets)
+  min_positives: 10        # instances with fewer feasible grasps are rejected
+  affordance_sigma_rel: 0.05   # Gaussian sigma / bounding-box diagonal
+  disturbance_tilt_deg: 10.0   # also resist gravity tilted by +-10 deg about x and y
+  solver_max_iter: 100
+  solver_time_limit_s: 30.0
+  n_figures: 6
+
+language:
+  summary:
+    backend: rules         # rules (offline) | local (HF causal LM) | openai (any compatible endpoint)
+    max_new_tokens: 160
+  local:
+    model_path: null       # null = bundled SmolLM2-135M-Instruct
+    batch_size: 8
+  openai:
+    base_url: https://api.openai.com/v1
+    model: gpt-3.5-turbo
+    api_key_env: OPENAI_API_KEY   # the NAME of the variable holding the key
+    concurrency: 4
+    timeout_s: 60.0
+    max_retries: 5
+    backoff_s: 1.0
+  split:
+    by: instance           # instance (as the paper) | object
+    train: 0.70
+    val: 0.05
+    test: 0.25
+  hard_set:
+    backend: rules         # rules | local | openai (the paper's A/B prompt)
+    fraction: 0.25         # rules: top share of the test set
+
+simulation:                # PyBullet trials (VGN-like protocol: close, lift 0.1 m, hold)
+  time_step: 0.004166666666666667   # 1/240 s
+  solver_iterations: 150
+  lift_height: 0.1
+  hold_time: 0.5
+  shake_time: 0.0          # > 0 adds a vertical shake after the hold
+  max_slip: 0.01           # m relative to the palm

@@ -43,3 +43,12 @@ def test_snakemake_refuses_a_bad_key_before_any_job(tmp_path):
     assert proc.returncode != 0
     assert "materials.colour" in proc.stderr + proc.stdout
     assert not (tmp_path / "results").exists()
+
+
+def test_simulation_schema_defaults_are_the_harness_defaults():
+    from phygrasp.simulation import decomposition, trial
+
+    schema = config.validate({})["simulation"]
+    code = {**trial.DEFAULTS, **decomposition.DEFAULTS}
+    code.pop("gravity")  # the top-level `gravity` key feeds every stage
+    assert schema == code

@@ -33,3 +33,5 @@ properties:
     $section: grasps.schema.yaml
   language:
     $section: language.schema.yaml
+  simulation:
+    $section: simulation.schema.yaml

@@ -1,0 +1,26 @@
+type: object
+additionalProperties: false
+description: PyBullet grasp trials (phygrasp.simulation); defaults mirror trial.DEFAULTS and decomposition.DEFAULTS
+properties:
+  time_step: {type: number, exclusiveMinimum: 0, default: 0.004166666666666667, description: s, fixed physics step (1/240)}
+  solver_iterations: {type: integer, minimum: 1, default: 150, description: Bullet solver iterations per step}
+  clearance: {type: number, minimum: 0, default: 0.003, description: m, pad-to-contact gap before closing}
+  approach_tolerance: {type: number, minimum: 0, default: 0.0005, description: m, start-pose overlap counted as a collision on approach}
+  close_speed: {type: number, exclusiveMinimum: 0, default: 0.03, description: m/s, finger closing speed}
+  close_time: {type: number, exclusiveMinimum: 0, default: 0.15, description: s, closing (gravity off, as if on a support)}
+  settle_time: {type: number, minimum: 0, default: 0.1, description: s, gravity on, before lifting}
+  lift_height: {type: number, minimum: 0, default: 0.1, description: m}
+  lift_time: {type: number, exclusiveMinimum: 0, default: 1.0, description: s, cosine profile}
+  hold_time: {type: number, minimum: 0, default: 0.5, description: s}
+  shake_amplitude: {type: number, minimum: 0, default: 0.0, description: m, vertical shake after the hold}
+  shake_frequency: {type: number, exclusiveMinimum: 0, default: 2.0, description: Hz}
+  shake_time: {type: number, minimum: 0, default: 0.0, description: s, 0 = no shake}
+  max_slip: {type: number, exclusiveMinimum: 0, default: 0.01, description: m, COM displacement relative to the palm that counts as slipped}
+  max_rotation_deg: {type: number, exclusiveMinimum: 0, default: 15.0, description: object rotation relative to the palm that counts as slipped}
+  finger_mass: {type: number, exclusiveMinimum: 0, default: 0.05, description: kg}
+  coacd_threshold: {type: number, exclusiveMinimum: 0, default: 0.05, description: coacd concavity threshold}
+  coacd_max_hulls: {type: integer, minimum: -1, default: 16, description: hulls per part, -1 unlimited}
+  coacd_resolution: {type: integer, minimum: 100, default: 1000}
+  coacd_mcts_iterations: {type: integer, minimum: 1, default: 60}
+  coacd_mcts_nodes: {type: integer, minimum: 1, default: 10}
+  convex_tolerance: {type: number, minimum: 0, default: 0.01, description: a part within this volume fraction of its hull stays one hull}
