@@ -152,3 +152,17 @@ def test_linear_probe_separable_and_chance():
     assert noise["accuracy"] < 0.7
     pts, lab, sp = probe.sample_points(rng.normal(size=(3, 50, 4)), np.zeros((3, 50)), ["train", "test", "train"], 10, 0, ["a", "b", "c"])
     assert pts.shape == (30, 4) and (sp == "test").sum() == 10
+
+
+def test_extract_from_official_checkpoints_without_pretraining(toy, tmp_path):
+    clouds, _ = toy
+    torch.manual_seed(1)
+    cfg = {**SMALL}
+    for kind, n_cls in (("seg", 50), ("cls", 40)):
+        model = vision.build_model(cfg[f"{kind}_model"], n_cls)
+        torch.save({"model": {f"module.{k}": v for k, v in model.state_dict().items()}}, tmp_path / f"{kind}.pth")
+        cfg[f"{kind}_checkpoint"] = str(tmp_path / f"{kind}.pth")
+    g, loc, ids = vision.extract_vision(clouds.slice(0, 3), None, cfg)
+    assert g.shape == (3, 256) and loc.shape == (3, 256, 16) and len(ids) == 3
+    with pytest.raises(ValueError, match="no checkpoint_dir"):
+        vision.extract_vision(clouds.slice(0, 1), None, SMALL)
