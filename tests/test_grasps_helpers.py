@@ -1,11 +1,13 @@
-"""Tiny test objects for the grasps tests (no tests here): a box, and a two-part hammer whose
+"""Shared pieces of the grasps tests and bench (no tests here): a box, and a two-part hammer whose
 wooden handle runs into the steel head (overlapping parts, like PartNet), written in the
-objects-table form (part meshes as .ply files) with matching instance rows."""
+objects-table form (part meshes as .ply files) with matching instance rows; random antipodal
+force-check problems; and an independent cvxpy formulation of the force check."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import cvxpy as cp
 import numpy as np
 import pyarrow as pa
 import trimesh
@@ -92,3 +94,121 @@ def instance(obj: dict, index: int, friction, density, max_force, preference=Non
 
 def tables(objects: list[dict], instances: list[dict]) -> tuple[pa.Table, pa.Table]:
     return pa.Table.from_pylist(objects, schema=OBJECTS), pa.Table.from_pylist(instances, schema=INSTANCES)
+
+
+def tilt(v: np.ndarray, angle: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Unit rows ``v`` turned by ``angle`` (rad) towards a random perpendicular direction."""
+    w = np.cross(v, rng.normal(size=v.shape))
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    return np.cos(angle)[:, None] * v + np.sin(angle)[:, None] * w
+
+
+def random_problems(n: int, seed: int, mu0_share: float = 0.03) -> list[dict]:
+    """Random antipodal force-check problems (geometry, friction, limits, mass, COM) that mix
+    feasible and infeasible decisions: axis anywhere, normals up to 97 % of the friction angle off
+    it, 0.03-3 kg, COM about a cm off the jaw, limits from 10 N to 1 kN; a share with mu = 0."""
+    rng = np.random.default_rng(seed)
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    p1 = rng.normal(scale=0.05, size=(n, 3))
+    p2 = p1 + rng.uniform(0.01, 0.12, (n, 1)) * axis
+    mu = rng.uniform(0.15, 0.9, (n, 2))
+    zero = rng.random(n) < mu0_share
+    mu[zero] = 0.0
+    u1 = tilt(axis, rng.uniform(0, 0.97, n) * np.arctan(mu[:, 0]), rng)
+    u2 = tilt(-axis, rng.uniform(0, 0.97, n) * np.arctan(mu[:, 1]), rng)
+    mass = np.exp(rng.uniform(np.log(0.03), np.log(3.0), n))
+    com = (p1 + p2) / 2 + rng.normal(scale=0.01, size=(n, 3))
+    fmax = rng.choice([10.0, 22.0, 30.0, 1e3], p=[0.15, 0.15, 0.2, 0.5], size=(n, 2))
+    return [
+        {"p1": p1[j], "n1": -u1[j], "p2": p2[j], "n2": -u2[j], "axis": axis[j], "mu": mu[j], "fmax": fmax[j], "mass": mass[j], "com": com[j]}
+        for j in range(n)
+    ]
+
+
+def check_one(checker, prob: dict, **kw):
+    """ForceChecker.check on one problem dict."""
+    c = {k: np.atleast_2d(prob[k]) for k in ("p1", "n1", "p2", "n2", "axis", "mu", "fmax")}
+    return checker.check(c["p1"], c["n1"], c["p2"], c["n2"], c["axis"], c["mu"], c["fmax"], prob["mass"], prob["com"], **kw)
+
+
+class CvxpyForceCheck:
+    """An independent formulation of the same force check in cvxpy (test/bench only): world-frame
+    force vectors, ONE squeeze shared by all K wrenches in a joint problem (no decomposition, no
+    screens), then the fragility problem at the grip force. ``compiled=True`` builds parametrised
+    problems once and re-solves (fast, for tests); ``compiled=False`` builds a fresh cvxpy problem
+    for every pair, as the authors did."""
+
+    def __init__(self, gripper, gravities, compiled: bool = True):
+        self.gripper, self.gravities, self.compiled = gripper, np.atleast_2d(gravities), compiled
+        if compiled:
+            self.par = {k: [cp.Parameter(shape) for _ in range(2)] for k, shape in (("R", (3, 3)), ("u", 3), ("T", (3, 3)), ("mu_u", 3), ("gam_u", 3), ("frag", 3))}
+            self.par["axis"] = cp.Parameter(3)
+            self.par["fg"] = [cp.Parameter(3) for _ in self.gravities]
+            self.squeeze, self.s, self.frag = self._build(self.par)
+
+    def _build(self, par):
+        def body(push):
+            cons, normals = [], []
+            for fg in par["fg"]:
+                f = [cp.Variable(3), cp.Variable(3)]
+                tau = cp.Variable(2)
+                cons += [
+                    f[0] + f[1] + fg == 0,
+                    par["R"][0] @ f[0] + par["R"][1] @ f[1] + tau[0] * par["u"][0] + tau[1] * par["u"][1] == 0,
+                    par["axis"] @ f[0] - par["axis"] @ f[1] == 2 * push,
+                ]
+                for i in range(2):
+                    cons += [cp.norm(par["T"][i] @ f[i]) <= par["mu_u"][i] @ f[i], cp.abs(tau[i]) <= par["gam_u"][i] @ f[i]]
+                    normals.append(par["frag"][i] @ f[i])
+            return cons, normals
+
+        s = cp.Variable()
+        cons, _ = body(s)
+        squeeze = cp.Problem(cp.Minimize(s), cons + [s >= 0])
+        t = cp.Variable()
+        cons, normals = body(self.gripper.grip_force)
+        return squeeze, s, cp.Problem(cp.Minimize(t), cons + [fn <= t for fn in normals])
+
+    def _values(self, prob):
+        def skew(v):
+            return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+        u = [-np.asarray(prob["n1"], float), -np.asarray(prob["n2"], float)]
+        r = [prob["p1"] - prob["com"], prob["p2"] - prob["com"]]
+        gam = self.gripper.torsion_coefficient(np.asarray(prob["mu"], float))
+        return {
+            "R": [skew(r[i]) for i in range(2)], "u": u, "T": [np.eye(3) - np.outer(u[i], u[i]) for i in range(2)],
+            "mu_u": [prob["mu"][i] * u[i] for i in range(2)], "gam_u": [gam[i] * u[i] for i in range(2)],
+            "frag": [u[i] / prob["fmax"][i] for i in range(2)], "axis": np.asarray(prob["axis"], float),
+            "fg": [prob["mass"] * g for g in self.gravities],
+        }
+
+    def decide(self, prob: dict) -> tuple[str, float]:
+        """(reason code, s*) of one problem dict (see random_problems); s* NaN when unsolved."""
+        from phygrasp.grasps.forces import REL_TOL
+
+        vals = self._values(prob)
+        if self.compiled:
+            for k, v in vals.items():
+                for p, x in zip(self.par[k], v) if isinstance(v, list) else [(self.par[k], v)]:
+                    p.value = x
+            squeeze, s, frag = self.squeeze, self.s, self.frag
+        else:
+            par = {k: [cp.Constant(x) for x in v] if isinstance(v, list) else cp.Constant(v) for k, v in vals.items()}
+            squeeze, s, frag = self._build(par)
+        F = self.gripper.grip_force
+        squeeze.solve(solver=cp.CLARABEL)
+        if squeeze.status in ("infeasible", "infeasible_inaccurate"):
+            return "force_infeasible", np.nan
+        if squeeze.status not in ("optimal", "optimal_inaccurate"):
+            return "solver_failure", np.nan
+        s_star = float(s.value)
+        if s_star > F * (1 + REL_TOL):
+            return "grip_force_exceeded", s_star
+        frag.solve(solver=cp.CLARABEL)
+        if frag.status in ("infeasible", "infeasible_inaccurate"):
+            return "grip_force_exceeded", s_star
+        if frag.status not in ("optimal", "optimal_inaccurate"):
+            return "solver_failure", s_star
+        return ("feasible" if frag.value <= 1 + REL_TOL else "fragility_exceeded"), s_star

@@ -1,22 +1,33 @@
-"""The force check of a two-finger soft-contact grasp as two SOCPs solved with clarabel.
+"""The force check of a two-finger soft-contact grasp: per-wrench SOCPs solved with clarabel, behind
+exact analytic screens (docs/force-model.md §4-6).
 
-See docs/force-model.md for the derivation. Per candidate, with K external wrenches w_k
-(gravity about the true COM and its tilted variants) and per wrench k the contact variables
-x_k = [fn1, fa1, fb1, tau1, fn2, fa2, fb2, tau2] (normal force, two tangential forces, torsion,
-in each contact's frame whose normal points INTO the object):
+Per candidate and external wrench w_k (gravity about the true COM and its tilted variants), with
+contact variables x = [fn1, fa1, fb1, tau1, fn2, fa2, fb2, tau2] (normal force, two tangential
+forces, torsion, in each contact's frame whose normal points INTO the object):
 
-  squeeze problem   min s      s.t.  G x_k = -w_k,  a·f1_k - a·f2_k = 2 s,  s >= 0,
+  squeeze problem   min s      s.t.  G x = -w_k,  a·f1 - a·f2 = 2 s,  s >= 0,
                                      ||(fa_i, fb_i)|| <= mu_i fn_i,  |tau_i| <= gamma_i fn_i
-  fragility problem min t      s.t.  the same with s fixed to the grip force F, and
-                                     fn_i,k / fmax_i <= t
+  fragility problem min t      s.t.  the same with s fixed to the grip force F, and fn_i / fmax_i <= t
 
-s* is the least squeeze (per finger, N) holding the object against every wrench; t* is the
-least achievable peak ratio of normal force to part limit at the applied squeeze. Each problem's
-sparsity pattern is fixed by K alone: it is built once, and per ``check`` call (one instance) one
-clarabel solver per problem is built, then only its data are replaced with ``solver.update`` for
-every further candidate. Decisions come from the
-solver status: Solved/AlmostSolved -> a value, (Almost)PrimalInfeasible -> no squeeze exists,
-anything else -> solver_failure.
+For an antipodal pair (the closing axis a inside both friction cones, p2 - p1 along a) the internal
+squeeze e (f1 += a, f2 -= a) is inside both cones and has no wrench, so the squeezes holding w_k
+form a half-line [s_k*, inf). Hence the joint problem over all K wrenches (one squeeze, K force
+distributions) separates: s* = max_k s_k* and t* = max_k t_k*, and each wrench is one small SOCP
+whose matrix is the same for every k (only b changes). Before any solve, three exact screens:
+
+- lower bounds L_k <= s_k* from necessary conditions (each finger's axial push is non-negative;
+  the force across the axis and the moment about it must come from the cones and torsion):
+  max_k L_k > F proves grip_force_exceeded, L_k = inf proves force_infeasible;
+- a verified explicit solution: the least-norm equilibrium x_p,k plus the squeeze F e is checked
+  against every cone, torsion and fragility constraint; if it holds for all k the candidate is
+  feasible (the upper bound U_k <= F it implies is also kept, to skip solves when computing s*);
+- at the fragility step, the clarabel solutions x_k* at s_k* plus (F - s_k*) e bound t* from above.
+
+Everything else is decided by clarabel's STATUS: Solved/AlmostSolved -> a value,
+(Almost)PrimalInfeasible -> no squeeze exists, anything else -> solver_failure. The screens only
+skip solves whose outcome they prove; ``screen=False`` runs every solve (used to test that).
+The exact least squeeze s* (for the margin F / s*) of screened positives is computed on demand
+with ``fill_squeeze``, for the pairs that are kept.
 """
 
 from __future__ import annotations
@@ -29,12 +40,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from phygrasp.gripper import Gripper
-from phygrasp.grasps.candidates import CODE, tangent_basis
+from phygrasp.grasps.candidates import CODE, antipodal, tangent_basis
 
 _S = clarabel.SolverStatus
 SOLVED = (_S.Solved, _S.AlmostSolved)
 INFEASIBLE = (_S.PrimalInfeasible, _S.AlmostPrimalInfeasible)
 REL_TOL = 1e-6  # slack on s* <= F and t* <= 1, far above the solver's 1e-8 tolerances
+RES_TOL = 1e-9  # relative equilibrium residual accepted for an explicit (screen) solution
 
 
 def disturbance_gravities(gravity: float = 9.81, tilt_deg: float = 0.0) -> np.ndarray:
@@ -55,7 +67,7 @@ def disturbance_gravities(gravity: float = 9.81, tilt_deg: float = 0.0) -> np.nd
 
 def grasp_maps(p1, n1, p2, n2, com, axis):
     """Grasp maps G (M, 6, 8) about ``com`` and axial rows (M, 8) for contacts at p1/p2 with
-    OUTWARD normals n1/n2 and unit closing axis (p1 -> p2). Columns follow x_k above; the axial
+    OUTWARD normals n1/n2 and unit closing axis (p1 -> p2). Columns follow x above; the axial
     row gives a·f1 - a·f2, the sum of both fingers' pushes along their closing directions."""
     M = len(p1)
     G = np.zeros((M, 6, 8))
@@ -72,42 +84,113 @@ def grasp_maps(p1, n1, p2, n2, com, axis):
     return G, axial
 
 
-def _assemble(kind: str, G, axial, mu, gamma, inv_fmax, K: int):
-    """Dense constraint matrices (M, m, n) of the ``squeeze`` or ``fragility`` problem and its
-    cones, in clarabel's form A x + slack = b, slack in cones."""
+def _assemble(kind: str, G, axial, mu, gamma, inv_fmax):
+    """Dense constraint matrices (M, m, 9) of one wrench's ``squeeze`` or ``fragility`` problem
+    (variables [s or t, x]) and its cones, in clarabel's form A x + slack = b, slack in cones."""
     M = G.shape[0]
-    n = 1 + 8 * K
-    nz = 7 * K
-    nn = 1 + 4 * K if kind == "squeeze" else 6 * K
-    A = np.zeros((M, nz + nn + 6 * K, n))
-    for k in range(K):
-        c = 1 + 8 * k
-        A[:, 7 * k : 7 * k + 6, c : c + 8] = G
-        A[:, 7 * k + 6, c : c + 8] = axial
-        if kind == "squeeze":
-            A[:, 7 * k + 6, 0] = -2.0  # a·f1 - a·f2 - 2 s = 0
-    row = nz
+    nn = 5 if kind == "squeeze" else 6
+    A = np.zeros((M, 7 + nn + 6, 9))
+    A[:, 0:6, 1:9] = G
+    A[:, 6, 1:9] = axial
+    row = 7
     if kind == "squeeze":
+        A[:, 6, 0] = -2.0  # a·f1 - a·f2 - 2 s = 0
         A[:, row, 0] = -1.0  # s >= 0
         row += 1
-    for k in range(K):
-        for i in range(2):
-            fn = 1 + 8 * k + 4 * i
-            if kind == "fragility":
-                A[:, row, 0], A[:, row, fn] = -1.0, inv_fmax[:, i]  # t - fn / fmax >= 0
-                row += 1
-            for sgn in (1.0, -1.0):  # gamma fn -+ tau >= 0
-                A[:, row, fn], A[:, row, fn + 3] = -gamma[:, i], sgn
-                row += 1
-    for k in range(K):
-        for i in range(2):
-            fn = 1 + 8 * k + 4 * i
-            A[:, row, fn] = -mu[:, i]  # (mu fn, fa, fb) in SOC(3)
-            A[:, row + 1, fn + 1] = -1.0
-            A[:, row + 2, fn + 2] = -1.0
-            row += 3
-    cones = [clarabel.ZeroConeT(nz), clarabel.NonnegativeConeT(nn)] + [clarabel.SecondOrderConeT(3)] * (2 * K)
+    for i in range(2):
+        fn = 1 + 4 * i
+        if kind == "fragility":
+            A[:, row, 0], A[:, row, fn] = -1.0, inv_fmax[:, i]  # t - fn / fmax >= 0
+            row += 1
+        for sgn in (1.0, -1.0):  # gamma fn -+ tau >= 0
+            A[:, row, fn], A[:, row, fn + 3] = -gamma[:, i], sgn
+            row += 1
+    for i in range(2):
+        fn = 1 + 4 * i
+        A[:, row, fn] = -mu[:, i]  # (mu fn, fa, fb) in SOC(3)
+        A[:, row + 1, fn + 1] = -1.0
+        A[:, row + 2, fn + 2] = -1.0
+        row += 3
+    cones = [clarabel.ZeroConeT(7), clarabel.NonnegativeConeT(nn), clarabel.SecondOrderConeT(3), clarabel.SecondOrderConeT(3)]
     return A, cones
+
+
+def squeeze_direction(G, axis) -> np.ndarray:
+    """The internal squeeze e (M, 8) in contact coordinates: f1 = +a, f2 = -a (no wrench, axial 2)."""
+    e = np.zeros((len(axis), 8))
+    e[:, 0:3] = np.einsum("mji,mj->mi", G[:, 0:3, 0:3], axis)
+    e[:, 4:7] = -np.einsum("mji,mj->mi", G[:, 0:3, 4:7], axis)
+    return e
+
+
+def lower_bounds(e, mu, gamma, p1, com, axis, forces) -> np.ndarray:
+    """Necessary lower bounds L (M, K) on s_k* for external forces ``forces`` (K, 3) at the COM.
+
+    With c_i = cos of the angle between the axis and contact i's inward normal, a contact force in
+    the cone pushes along the axis at least ``ea_i fn_i`` (ea = c - mu sin) and across it at most
+    ``h_i fn_i`` (h = sin + mu c), and its torsion has at most ``gamma_i c_i fn_i`` about the axis.
+    Since 2 s >= ea_1 fn_1 + ea_2 fn_2 and both fingers' pushes are non-negative:
+    s >= m |a·g| / 2, s >= |force across a| / 2 * min_i ea_i / h_i, s >= |moment about the
+    line p1p2| / 2 * min_i ea_i / (gamma_i c_i). inf means no finite squeeze exists."""
+    c = e[:, [0, 4]]
+    sn = np.sqrt(np.clip(1.0 - c**2, 0.0, None))
+    ea = np.clip(c - mu * sn, 0.0, None)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r_force = np.where(ea > 0, ea / (sn + mu * c), 0.0).min(1)
+        r_torque = np.where(ea > 0, ea / (gamma * c), 0.0).min(1)
+    along = forces @ axis.T  # (K, M)
+    across = np.sqrt(np.clip((forces**2).sum(1)[:, None] - along**2, 0.0, None))
+    moment = np.einsum("mj,kmj->km", axis, np.cross((com - p1)[None], forces[:, None, :]))
+    scale = np.linalg.norm(forces, axis=1)[:, None]
+    lever = np.linalg.norm(com - p1, axis=1)[None]
+    with np.errstate(invalid="ignore"):
+        lf = np.where(across > RES_TOL * scale, 0.5 * across * r_force, 0.0)
+        lt = np.where(np.abs(moment) > RES_TOL * scale * lever, 0.5 * np.abs(moment) * r_torque, 0.0)
+    return np.maximum(0.5 * np.abs(along), np.maximum(lf, lt)).T
+
+
+def explicit_solutions(G, axial, e, mu, gamma, forces):
+    """Least-norm equilibria x_p (M, K, 8) of G x = -w_k with zero axial push (torsion measured in
+    units of gamma so it is not favoured), a mask (M, K) of those that solve it, and upper bounds
+    U (M, K) on s_k*: for s >= U, x_p + s e satisfies every cone and torsion constraint."""
+    M, K = len(G), len(forces)
+    S = np.ones((M, 8))
+    S[:, 3], S[:, 7] = gamma[:, 0], gamma[:, 1]
+    Aaug = np.concatenate([G, axial[:, None, :]], axis=1)
+    P = np.linalg.pinv(Aaug * S[:, None, :])  # (M, 8, 7)
+    rhs = np.zeros((K, 7))
+    rhs[:, 0:3] = -forces
+    xp = np.einsum("mij,kj->mki", P, rhs) * S[:, None, :]
+    res = np.linalg.norm(np.einsum("mij,mkj->mki", Aaug, xp) - rhs[None], axis=2)
+    lever = 1.0 + np.abs(G[:, 3:6, 0:3]).max(axis=(1, 2))
+    ok = res <= RES_TOL * np.linalg.norm(forces, axis=1)[None] * lever[:, None]
+    U = np.zeros((M, K))
+    for i in range(2):
+        fn, t, tau = xp[:, :, 4 * i], xp[:, :, 4 * i + 1 : 4 * i + 3], xp[:, :, 4 * i + 3]
+        c = e[:, 4 * i][:, None]
+        te = e[:, None, 4 * i + 1 : 4 * i + 3]
+        m = mu[:, i][:, None]
+        g = gamma[:, i][:, None]
+        qa = (te**2).sum(2) - m**2 * c**2  # |t + s te|^2 - mu^2 (fn + s c)^2 = qa s^2 + qb s + qc
+        qb = 2.0 * ((t * te).sum(2) - m**2 * fn * c)
+        qc = (t**2).sum(2) - m**2 * fn**2
+        disc = qb**2 - 4.0 * qa * qc
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cone = np.where(qa < 0, np.where(disc > 0, (-qb - np.sqrt(np.abs(disc))) / (2.0 * qa), -np.inf), np.inf)
+            torsion = np.where(g > 0, (np.abs(tau) / g - fn) / c, np.where(np.abs(tau) > 0, np.inf, -fn / c))
+        U = np.maximum(U, np.maximum(np.maximum(cone, torsion), -fn / c))
+    U[~ok] = np.inf
+    return xp, ok, U
+
+
+def feasible_at(x, e, s, mu, gamma) -> np.ndarray:
+    """Whether x + s e (x (..., 8), s broadcast) satisfies both contacts' cone and torsion constraints."""
+    y = x + np.asarray(s)[..., None] * e
+    out = np.ones(y.shape[:-1], dtype=bool)
+    for i in range(2):
+        fn = y[..., 4 * i]
+        out &= (fn >= 0) & (np.hypot(y[..., 4 * i + 1], y[..., 4 * i + 2]) <= mu[..., i] * fn) & (np.abs(y[..., 4 * i + 3]) <= gamma[..., i] * fn)
+    return out
 
 
 @dataclass
@@ -121,41 +204,45 @@ class _Problem:
     solver: object = None
     rebuilt: int = 0
 
-    def csc(self, values):
-        indptr = np.r_[0, np.cumsum(np.bincount(self.cols, minlength=self.shape[1]))]
-        return sp.csc_matrix((values, self.rows, indptr), shape=self.shape)
-
-    def solve(self, values, b, q, settings):
-        """Solve with constraint data ``values`` (in pattern order); returns the solution."""
+    def load(self, values, b, settings):
+        """Put constraint data ``values`` (in pattern order) and ``b`` into the solver."""
         if self.solver is None or not self.solver.is_data_update_allowed():
             n = self.shape[1]
-            self.solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, self.csc(values), b, self.cones, settings)
+            q = np.zeros(n)
+            q[0] = 1.0
+            indptr = np.r_[0, np.cumsum(np.bincount(self.cols, minlength=n))]
+            A = sp.csc_matrix((values, self.rows, indptr), shape=self.shape)
+            self.solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, A, b, self.cones, settings)
             self.rebuilt += 1
         else:
             self.solver.update(A=values, b=b)
-        return self.solver.solve()
 
 
 @dataclass
 class ForceResult:
-    """Per candidate: reason ``code`` (REASONS index), least squeeze ``squeeze`` (N, NaN if none)
-    and ``utilisation`` t* at the grip force (NaN if not solved); plus solver totals."""
+    """Per candidate: reason ``code`` (REASONS index), least squeeze ``squeeze`` s* (N; NaN where
+    not computed: failures, and screened candidates until ``fill_squeeze``) and ``utilisation``
+    (t* where the fragility SOCP ran, else the peak normal-force / limit ratio of the solution that
+    certified the decision, an upper bound on t*); plus solver totals and per-call data."""
 
     code: np.ndarray
     squeeze: np.ndarray
     utilisation: np.ndarray
     solve_time: float = 0.0
     n_solves: int = 0
+    n_screened: int = 0
     statuses: dict = field(default_factory=dict)
+    _data: dict = field(default_factory=dict, repr=False)
 
 
 class ForceChecker:
     """Decides feasibility of antipodal candidates for one gripper and disturbance set."""
 
-    def __init__(self, gripper: Gripper, gravities: np.ndarray, max_iter: int = 100, time_limit_s: float = 1.0):
+    def __init__(self, gripper: Gripper, gravities: np.ndarray, max_iter: int = 100, time_limit_s: float = 30.0, screen: bool = True):
         self.gripper = gripper
         self.gravities = np.atleast_2d(np.asarray(gravities, dtype=np.float64))
         self.K = len(self.gravities)
+        self.screen = bool(screen)
         self.settings = clarabel.DefaultSettings()
         self.settings.verbose = False
         self.settings.presolve_enable = False  # keeps every row, so data updates stay allowed
@@ -167,75 +254,153 @@ class ForceChecker:
         """The sparsity pattern of a problem: every entry any candidate can make nonzero (the grasp
         map and axial row are taken dense; entries that happen to vanish stay explicit zeros)."""
         one = np.ones((1, 2))
-        A, cones = _assemble(kind, np.ones((1, 6, 8)), np.ones((1, 8)), one, one, one, self.K)
+        A, cones = _assemble(kind, np.ones((1, 6, 8)), np.ones((1, 8)), one, one, one)
         cols, rows = np.nonzero(A[0].T != 0)  # column-major = CSC order
         return _Problem(rows=rows, cols=cols, shape=A.shape[1:], cones=cones)
 
-    def _b(self, mass: float, squeeze: float | None) -> np.ndarray:
-        prob = self.problems["squeeze" if squeeze is None else "fragility"]
-        b = np.zeros(prob.shape[0])
-        for k, g in enumerate(self.gravities):
-            b[7 * k : 7 * k + 3] = -mass * g  # G x = -w, w = (m g, 0) about the COM
-            if squeeze is not None:
-                b[7 * k + 6] = 2.0 * squeeze
-        return b
-
-    def _run(self, kind, A, b, result, index) -> tuple[np.ndarray, np.ndarray]:
-        """Solve ``kind`` for each candidate in ``index``; returns (status class, objective)."""
+    def _solve(self, kind, values, b, res):
+        """One solve; returns (0 solved / 1 infeasible / 2 failure, objective, x)."""
         prob = self.problems[kind]
-        q = np.zeros(prob.shape[1])
-        q[0] = 1.0
-        values = A[:, prob.rows, prob.cols]
-        state = np.full(len(index), 2, dtype=np.int8)  # 0 solved, 1 infeasible, 2 failure
-        value = np.full(len(index), np.nan)
-        for j in range(len(index)):
-            if not np.all(np.isfinite(values[j])):
-                continue
-            t0 = time.perf_counter()
-            sol = prob.solve(values[j], b, q, self.settings)
-            result.solve_time += time.perf_counter() - t0
-            result.n_solves += 1
-            name = str(sol.status)
-            result.statuses[name] = result.statuses.get(name, 0) + 1
-            if sol.status in SOLVED:
-                state[j], value[j] = 0, sol.x[0]
-            elif sol.status in INFEASIBLE:
-                state[j] = 1
-        return state, value
+        prob.load(values, b, self.settings)
+        t0 = time.perf_counter()
+        sol = prob.solver.solve()
+        res.solve_time += time.perf_counter() - t0
+        res.n_solves += 1
+        name = str(sol.status)
+        res.statuses[name] = res.statuses.get(name, 0) + 1
+        if sol.status in SOLVED:
+            x = np.asarray(sol.x)
+            return 0, x[0], x[1:]
+        return (1 if sol.status in INFEASIBLE else 2), np.nan, None
 
-    def check(self, p1, n1, p2, n2, axis, mu, fmax, mass: float, com) -> ForceResult:
-        """Force-check M candidates: contacts p1/p2 (M,3) with outward normals n1/n2, unit
-        closing ``axis`` (M,3), friction ``mu`` (M,2) and max normal force ``fmax`` (M,2) of the
-        contacted parts, object ``mass`` (kg) and ``com`` (3,)."""
+    def check(self, p1, n1, p2, n2, axis, mu, fmax, mass: float, com, margins: bool = True) -> ForceResult:
+        """Force-check M antipodal candidates: contacts p1/p2 (M,3) with outward normals n1/n2,
+        unit closing ``axis`` (M,3) with p2 - p1 along it, friction ``mu`` (M,2) and max normal
+        force ``fmax`` (M,2) of the contacted parts, object ``mass`` (kg) and ``com`` (3,).
+        With ``margins`` the exact s* of every feasible candidate is computed too (else only
+        where solves gave it; see ``fill_squeeze``)."""
         M = len(p1)
-        result = ForceResult(code=np.full(M, CODE["solver_failure"], dtype=np.int16), squeeze=np.full(M, np.nan), utilisation=np.full(M, np.nan))
-        if M == 0:
-            return result
+        res = ForceResult(code=np.full(M, CODE["solver_failure"], dtype=np.int16), squeeze=np.full(M, np.nan), utilisation=np.full(M, np.nan))
         for prob in self.problems.values():
             # clarabel keeps the equilibration of the data it was built with across updates, so
             # a solver shared between calls would make results depend on what was solved before;
             # one build per call (= per instance) keeps every instance's labels order-independent
             prob.solver = None
-        F = self.gripper.grip_force
+        if M == 0:
+            return res
+        F, K = self.gripper.grip_force, self.K
+        p1, n1, p2, n2, axis = (np.asarray(a, dtype=np.float64) for a in (p1, n1, p2, n2, axis))
         mu = np.asarray(mu, dtype=np.float64)
+        fmax = np.asarray(fmax, dtype=np.float64)
+        com = np.asarray(com, dtype=np.float64)
+        forces = float(mass) * self.gravities
+        finite = np.isfinite(np.c_[p1, n1, p2, n2, axis, mu, fmax]).all(1) & np.isfinite(forces).all() & np.isfinite(com).all()
+        self._check_contract(p1, n1, p2, n2, axis, mu, finite)
+        idx = np.flatnonzero(finite)
+        mu, fmax = mu[idx], fmax[idx]
         gamma = self.gripper.torsion_coefficient(mu)
-        inv_fmax = 1.0 / np.asarray(fmax, dtype=np.float64)
-        G, axial = grasp_maps(p1, n1, p2, n2, np.asarray(com, dtype=np.float64), axis)
+        G, axial = grasp_maps(p1[idx], n1[idx], p2[idx], n2[idx], com, axis[idx])
+        e = squeeze_direction(G, axis[idx])
+        L = lower_bounds(e, mu, gamma, p1[idx], com, axis[idx], forces)
+        xp, xp_ok, U = explicit_solutions(G, axial, e, mu, gamma, forces)
+        # at the grip force: explicit solutions that hold, and the peak fn / fmax they give
+        hold_F = xp_ok & feasible_at(xp, e[:, None], F, mu[:, None], gamma[:, None])
+        t_F = np.where(hold_F, ((xp[:, :, [0, 4]] + F * e[:, None, [0, 4]]) / fmax[:, None]).max(2), np.inf)
+        sq, fr = self.problems["squeeze"], self.problems["fragility"]
+        A_sq, _ = _assemble("squeeze", G, axial, mu, gamma, 1.0 / fmax)
+        A_fr, _ = _assemble("fragility", G, axial, mu, gamma, 1.0 / fmax)
+        b_sq = np.zeros((K, sq.shape[0]))
+        b_sq[:, 0:3] = -forces  # G x = -w, w = (m g, 0) about the COM
+        b_fr = np.zeros((K, fr.shape[0]))
+        b_fr[:, 0:3] = -forces
+        b_fr[:, 6] = 2.0 * F
+        data = dict(idx=idx, sq=A_sq[:, sq.rows, sq.cols], fr=A_fr[:, fr.rows, fr.cols], b_sq=b_sq, b_fr=b_fr, L=L, U=U, e=e, fmax=fmax)
+        res._data = data
 
-        A, _ = _assemble("squeeze", G, axial, mu, gamma, inv_fmax, self.K)
-        state, s_star = self._run("squeeze", A, self._b(mass, None), result, np.arange(M))
-        result.squeeze[state == 0] = s_star[state == 0]
-        result.code[state == 1] = CODE["force_infeasible"]
-        held = state == 0
-        result.code[held & (s_star > F * (1 + REL_TOL))] = CODE["grip_force_exceeded"]
-        todo = np.flatnonzero(held & (s_star <= F * (1 + REL_TOL)))
-        if todo.size == 0:
-            return result
+        n = len(idx)
+        code = np.full(n, CODE["solver_failure"], dtype=np.int16)
+        s_star, util = np.full(n, np.nan), np.full(n, np.nan)
+        state = np.zeros(n, dtype=np.int8)  # 0 undecided, 1 squeeze <= F known, 2 decided
+        if self.screen:
+            proof_inf = np.isinf(L).any(1)
+            proof_exc = ~proof_inf & (L.max(1) > F * (1 + 2 * REL_TOL))
+            code[proof_inf], code[proof_exc] = CODE["force_infeasible"], CODE["grip_force_exceeded"]
+            state[proof_inf | proof_exc] = 2
+            held = (state == 0) & hold_F.all(1)
+            state[held] = 1
+        t_bound = np.where(hold_F, t_F, np.inf)  # per wrench, upper bounds on t_k*
 
-        A, _ = _assemble("fragility", G[todo], axial[todo], mu[todo], gamma[todo], inv_fmax[todo], self.K)
-        state, t_star = self._run("fragility", A, self._b(mass, F), result, todo)
-        result.utilisation[todo[state == 0]] = t_star[state == 0]
-        result.code[todo[state == 1]] = CODE["grip_force_exceeded"]  # s* within tolerance of F, yet F fails
-        result.code[todo[(state == 0) & (t_star > 1 + REL_TOL)]] = CODE["fragility_exceeded"]
-        result.code[todo[(state == 0) & (t_star <= 1 + REL_TOL)]] = CODE["feasible"]
-        return result
+        for j in np.flatnonzero(state == 0):  # least squeeze: wrenches in decreasing L, stop at the first failure
+            s_max = 0.0
+            for k in np.argsort(-L[j], kind="stable"):
+                st, s, x = self._solve("squeeze", data["sq"][j], b_sq[k], res)
+                if st == 0 and s <= F * (1 + REL_TOL):
+                    s_max = max(s_max, s)
+                    if s <= F:  # the solution plus (F - s) e holds at F
+                        t_bound[j, k] = min(t_bound[j, k], ((x[[0, 4]] + (F - s) * e[j, [0, 4]]) / fmax[j]).max())
+                    continue
+                code[j] = CODE["grip_force_exceeded"] if st == 0 else CODE["force_infeasible"] if st == 1 else CODE["solver_failure"]
+                state[j] = 2
+                break
+            else:
+                state[j], s_star[j] = 1, s_max
+
+        for j in np.flatnonzero(state == 1):  # fragility at the grip force
+            if self.screen and t_bound[j].max() <= 1 + REL_TOL:
+                code[j], util[j] = CODE["feasible"], t_bound[j].max()
+                res.n_screened += 1
+                continue
+            t_max = 0.0
+            for k in np.argsort(-t_bound[j], kind="stable"):
+                st, t, _ = self._solve("fragility", data["fr"][j], b_fr[k], res)
+                if st == 0 and t <= 1 + REL_TOL:
+                    t_max = max(t_max, t)
+                    continue
+                code[j] = CODE["fragility_exceeded"] if st == 0 else CODE["grip_force_exceeded"] if st == 1 else CODE["solver_failure"]
+                util[j] = t if st == 0 else np.nan
+                break
+            else:
+                code[j], util[j] = CODE["feasible"], t_max
+        res.n_screened += int(np.sum(proof_inf | proof_exc)) if self.screen else 0
+        res.code[idx], res.squeeze[idx], res.utilisation[idx] = code, s_star, util
+        if margins:
+            self.fill_squeeze(res, np.flatnonzero(res.code == CODE["feasible"]))
+        return res
+
+    def fill_squeeze(self, res: ForceResult, which) -> np.ndarray:
+        """Exact s* = max_k s_k* for the feasible candidates ``which`` of the last ``check`` (wrench
+        k is skipped when its upper bound U_k cannot exceed the largest s_k* found). A candidate
+        whose solve fails becomes solver_failure; returns the indices that did."""
+        d = res._data
+        pos = {int(c): j for j, c in enumerate(d["idx"])}
+        F = self.gripper.grip_force
+        failed = []
+        for c in np.asarray(which, dtype=np.int64):
+            if res.code[c] != CODE["feasible"] or np.isfinite(res.squeeze[c]):
+                continue
+            j = pos[int(c)]
+            s_max = 0.0
+            for k in np.argsort(-d["U"][j], kind="stable"):
+                if d["U"][j, k] <= s_max:  # s_k* <= U_k cannot raise the maximum
+                    break
+                st, s, _ = self._solve("squeeze", d["sq"][j], d["b_sq"][k], res)
+                if st != 0 or s > F * (1 + REL_TOL):  # contradicts the certificate: do not trust it
+                    s_max = np.nan
+                    break
+                s_max = max(s_max, s)
+            if np.isnan(s_max):
+                res.code[c] = CODE["solver_failure"]
+                failed.append(c)
+            else:
+                res.squeeze[c] = s_max
+        return np.array(failed, dtype=np.int64)
+
+    def _check_contract(self, p1, n1, p2, n2, axis, mu, finite):
+        """check() is only valid for antipodal pairs whose contacts lie on the closing axis."""
+        f = finite
+        d = p2[f] - p1[f]
+        off = np.linalg.norm(np.cross(d, axis[f]), axis=1)
+        bad = (off > 1e-9 * (1.0 + np.linalg.norm(d, axis=1))) | (np.einsum("ij,ij->i", d, axis[f]) < 0)
+        bad |= ~antipodal(axis[f], n1[f], n2[f], mu[f, 0], mu[f, 1])
+        if bad.any():
+            raise ValueError(f"{int(bad.sum())} candidates are not antipodal pairs on their closing axis")

@@ -11,6 +11,8 @@ failed it (force_infeasible, grip_force_exceeded, fragility_exceeded); if those 
 ``max_pairs``, not_antipodal candidates fill up (random too). solver_failure, width and ray-
 degeneracy candidates are never used as pairs (their label says nothing about the object's
 physics). Instances with fewer than ``min_positives`` feasible candidates are rejected.
+The exact least squeeze (for the margin) is solved only for the kept positives; a positive whose
+margin solve fails becomes solver_failure and is replaced from the remaining feasible ones.
 """
 
 from __future__ import annotations
@@ -43,8 +45,9 @@ DEFAULT_PARAMS = {
     "affordance_sigma_rel": 0.05,  # Gaussian sigma / bounding-box diagonal
     "disturbance_tilt_deg": 10.0,  # gravity also tilted by +-this about x and y; 0: gravity only
     "gravity": 9.81,  # m/s^2
-    "solver_max_iter": 100,
-    "solver_time_limit_s": 1.0,
+    "solver_max_iter": 100,  # clarabel iteration cap: what bounds a solve, deterministically
+    "solver_time_limit_s": 30.0,  # generous (a solve takes ~0.1 ms): labels must not depend on machine load
+    "screen": True,  # exact analytic screens before the SOCPs (docs/force-model.md §5); False: solve all
 }
 NEGATIVE_CODES = [CODE["force_infeasible"], CODE["grip_force_exceeded"], CODE["fragility_exceeded"]]
 
@@ -93,7 +96,7 @@ def label_instances(
     unknown = set(p) - set(DEFAULT_PARAMS)
     if unknown:
         raise ValueError(f"unknown grasp label parameters: {sorted(unknown)}")
-    checker = ForceChecker(gripper, disturbance_gravities(p["gravity"], p["disturbance_tilt_deg"]), p["solver_max_iter"], p["solver_time_limit_s"])
+    checker = ForceChecker(gripper, disturbance_gravities(p["gravity"], p["disturbance_tilt_deg"]), p["solver_max_iter"], p["solver_time_limit_s"], p["screen"])
     objects = {r["object_id"]: r for r in objects_table.to_pylist()}
     cloud_of = cloud_arrays(clouds)
     by_object: dict[str, list[dict]] = {}
@@ -176,7 +179,16 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
     cand = sample_candidates(union, int(params["n_samples"]), friction, pref, gripper, rng)
     pend = np.flatnonzero(cand.code == PENDING)
     parts = np.stack([cand.part1[pend], cand.part2[pend]], axis=1).astype(np.int64)
-    res = checker.check(cand.p1[pend], cand.n1[pend], cand.p2[pend], cand.n2[pend], cand.axis[pend], friction[parts], fmax[parts], mass, com)
+    res = checker.check(cand.p1[pend], cand.n1[pend], cand.p2[pend], cand.n2[pend], cand.axis[pend], friction[parts], fmax[parts], mass, com, margins=False)
+    n_keep = int(params["max_pairs"])
+    pos = np.zeros(0, dtype=np.int64)
+    while True:  # keep a random subset of the positives and solve their exact margins
+        feasible = np.flatnonzero(res.code == CODE["feasible"])
+        pos = np.r_[pos, _subset(rng, np.setdiff1d(feasible, pos), n_keep - len(pos))]
+        if not checker.fill_squeeze(res, pos).size:
+            break
+        pos = pos[res.code[pos] == CODE["feasible"]]
+    pos = pend[np.sort(pos)]
     cand.code[pend] = res.code
     squeeze = np.full(len(cand.code), np.nan)
     squeeze[pend] = res.squeeze
@@ -188,8 +200,6 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
         detail = f"{len(pos_all)} feasible of {len(cand.code)} candidates (need {params['min_positives']}); " + ", ".join(f"{r}={c}" for r, c in zip(REASONS, counts) if c)
         return None, {"reason": "too_few_positives", "detail": detail, **private}
 
-    n_keep = int(params["max_pairs"])
-    pos = _subset(rng, pos_all, n_keep)
     neg = _subset(rng, np.flatnonzero(np.isin(cand.code, NEGATIVE_CODES)), n_keep)
     if len(neg) < n_keep:
         neg = np.r_[neg, _subset(rng, np.flatnonzero(cand.code == CODE["not_antipodal"]), n_keep - len(neg))]
