@@ -144,3 +144,20 @@ def test_render_affordance_maps(data, tmp_path):
     paths = render_affordance_maps(data["grasps"], data["clouds"], tmp_path / "fig", instance_ids=["hammer:0", "nope"])
     assert [p.name for p in paths] == ["hammer_0.png"]
     assert paths[0].stat().st_size > 5000 and paths[0].read_bytes()[:4] == b"\x89PNG"
+
+
+def test_screens_leave_the_labels_unchanged(data):
+    """Screened labelling (the default) equals solving every SOCP, with far fewer solves."""
+    full, _, s_full = label_instances(data["instances"], data["objects"], data["tmp"], data["clouds"], Gripper(), {**PARAMS, "screen": False}, seed=7)
+    solver_cols = ["solve_time_s", "label_time_s", "n_solves", "pos_margin"]
+    assert full.drop(solver_cols).equals(data["grasps"].drop(solver_cols))
+    for a, b in zip(full.column("pos_margin").to_pylist(), data["grasps"].column("pos_margin").to_pylist()):
+        np.testing.assert_allclose(a, b, rtol=1e-5)
+    assert data["summary"]["n_solves"] < 0.5 * s_full["n_solves"]
+
+
+def test_solver_that_never_converges_yields_no_positives(data):
+    grasps, rejects, summary = label_instances(data["instances"], data["objects"], data["tmp"], data["clouds"], Gripper(), {**PARAMS, "solver_max_iter": 1}, seed=7)
+    assert grasps.num_rows == 0
+    assert summary["reason_counts"]["feasible"] == 0 and summary["reason_counts"]["solver_failure"] > 0
+    assert set(rejects.column("reason").to_pylist()) == {"too_few_positives", "bad_geometry", "bad_instance"}
