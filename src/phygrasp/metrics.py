@@ -1,0 +1,96 @@
+"""Affordance-map metrics on per-point maps (paper Table II; definitions as in FACTS.md §5).
+
+Both maps are first made distributions: the prediction is clipped to [0, 1], then each map is
+divided by its sum (a map that sums to 0 becomes uniform).
+
+- KLD = sum g * log(g / (p + eps) + eps), eps = 1e-12 (the authors' form; 0 for identical maps).
+- SIM = sum min(p, g) on the sum-normalised maps: the authors' variant, WITHOUT the min-max
+  rescaling that MIT's reference code applies first. 1 for identical maps, 0 for disjoint ones.
+- AUC-Judd: fixations are the points with ground truth > 0.5; thresholds are the prediction's
+  values at the fixations; at each threshold the true-positive rate (fixations at or above it)
+  and false-positive rate (other points at or above it) give one ROC point; trapezoid area from
+  (0, 0) to (1, 1). Ties are handled exactly instead of by MIT's tiny random jitter: equal
+  values form one threshold, which is the jitter's expected area, so a constant prediction
+  scores exactly 0.5 and the metric is deterministic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+EPS = 1e-12
+FIXATION_THRESHOLD = 0.5
+METRICS = ("kld", "sim", "auc_judd")
+
+
+def _distributions(pred: np.ndarray, gt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row-wise sum-normalised (N, P) maps; the prediction clipped to [0, 1] first."""
+    p = np.clip(np.asarray(pred, np.float64), 0.0, 1.0)
+    g = np.clip(np.asarray(gt, np.float64), 0.0, None)
+
+    def norm(m):
+        s = m.sum(axis=-1, keepdims=True)
+        return np.where(s > 0, m / np.where(s > 0, s, 1.0), 1.0 / m.shape[-1])
+
+    return norm(p), norm(g)
+
+
+def kld(pred: np.ndarray, gt: np.ndarray) -> np.ndarray:
+    """KL divergence of the prediction from the ground truth, per row of (..., P) maps."""
+    p, g = _distributions(pred, gt)
+    return (g * np.log(g / (p + EPS) + EPS)).sum(axis=-1)
+
+
+def sim(pred: np.ndarray, gt: np.ndarray) -> np.ndarray:
+    """Histogram intersection of the sum-normalised maps, per row of (..., P) maps."""
+    p, g = _distributions(pred, gt)
+    return np.minimum(p, g).sum(axis=-1)
+
+
+def auc_judd(pred: np.ndarray, gt: np.ndarray) -> float:
+    """AUC-Judd of one (P,) prediction against one (P,) ground-truth map (nan without both
+    fixations and non-fixations)."""
+    p = np.clip(np.asarray(pred, np.float64).ravel(), 0.0, 1.0)
+    fix = np.asarray(gt).ravel() > FIXATION_THRESHOLD
+    n_fix, n_other = int(fix.sum()), int((~fix).sum())
+    if n_fix == 0 or n_other == 0:
+        return float("nan")
+    thresholds = np.unique(p[fix])[::-1]  # descending, one per distinct fixation value
+    fix_sorted, other_sorted = np.sort(p[fix]), np.sort(p[~fix])
+    tp = (n_fix - np.searchsorted(fix_sorted, thresholds, side="left")) / n_fix
+    fp = (n_other - np.searchsorted(other_sorted, thresholds, side="left")) / n_other
+    tp = np.concatenate([[0.0], tp, [1.0]])
+    fp = np.concatenate([[0.0], fp, [1.0]])
+    return float(np.sum(np.diff(fp) * (tp[1:] + tp[:-1]) / 2.0))
+
+
+def affordance_metrics(pred: np.ndarray, gt: np.ndarray) -> dict:
+    """{kld, sim, auc_judd} of one (P,) predicted map against its (P,) ground truth."""
+    return {"kld": float(kld(pred, gt)), "sim": float(sim(pred, gt)), "auc_judd": auc_judd(pred, gt)}
+
+
+def affordance_metrics_batch(pred: np.ndarray, gt: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-row metrics of (N, P) maps: {kld, sim, auc_judd} arrays of length N."""
+    pred, gt = np.atleast_2d(pred), np.atleast_2d(gt)
+    if pred.shape != gt.shape:
+        raise ValueError(f"prediction {pred.shape} and ground truth {gt.shape} differ in shape")
+    return {"kld": kld(pred, gt), "sim": sim(pred, gt), "auc_judd": np.array([auc_judd(p, g) for p, g in zip(pred, gt)])}
+
+
+def per_instance_table(method: str, instance_ids: list[str], pred: np.ndarray, gt: np.ndarray) -> pd.DataFrame:
+    """One row per instance: method, instance_id, kld, sim, auc_judd."""
+    m = affordance_metrics_batch(pred, gt)
+    return pd.DataFrame({"method": method, "instance_id": list(instance_ids), **m})
+
+
+def summarise(per_instance: pd.DataFrame, hard_ids) -> pd.DataFrame:
+    """Table II: per method, the mean of each metric over all given (test) instances ("test") and
+    over those in ``hard_ids`` ("hard"), with the instance count n (nan-valued AUCs skipped)."""
+    hard = set(hard_ids)
+    sets = {"test": per_instance, "hard": per_instance[per_instance["instance_id"].isin(hard)]}
+    rows = []
+    for name, frame in sets.items():
+        for method, group in frame.groupby("method", sort=False):
+            rows.append({"method": method, "set": name, "n": len(group), **{k: float(group[k].mean()) for k in METRICS}})
+    return pd.DataFrame(rows, columns=["method", "set", "n", *METRICS])
