@@ -253,3 +253,46 @@ SIM_TRIALS = _schema(
         pa.field("duration_s", pa.float64(), nullable=False),  # wall-clock seconds of the trial
     ],
 )
+
+# --- bridge network: ranked grasp pairs, predicted maps, map metrics (phygrasp.network) ------------
+PREDICTIONS = _schema(
+    "predictions",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("rank", pa.int32(), nullable=False),  # 0 = top-1
+        pa.field("i", pa.int32(), nullable=False),  # cloud index of finger 1 (the anchor)
+        pa.field("j", pa.int32(), nullable=False),  # cloud index of finger 2 (the partner)
+        pa.field("p1", vec3, nullable=False),  # m, object frame: the cloud point i
+        pa.field("p2", vec3, nullable=False),  # m, the cloud point j
+        pa.field("n1", vec3, nullable=False),  # outward unit normal at p1
+        pa.field("n2", vec3, nullable=False),  # outward unit normal at p2
+        pa.field("width", pa.float64(), nullable=False),  # m, |p2 - p1|
+        pa.field("affordance_i", pa.float64(), nullable=False),  # predicted map at i
+        pa.field("affordance_j", pa.float64(), nullable=False),  # predicted map at j
+        pa.field("match_prob", pa.float64(), nullable=False),  # pair classifier, both finger orders
+        pa.field("score", pa.float64(), nullable=False),  # ranking score = match_prob * mean affordance
+    ],
+)
+
+PREDICTED_AFFORDANCE = _schema(
+    "predicted_affordance",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("affordance", pa.list_(pa.float32()), nullable=False),  # (n_points,) in [0, 1], CLOUDS order
+    ],
+)
+
+# per instance and method (a network variant, or a baseline map such as physics_blind); metrics.py
+AFFORDANCE_METRICS = _schema(
+    "affordance_metrics",
+    1,
+    [
+        pa.field("method", pa.string(), nullable=False),
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("kld", pa.float64(), nullable=False),
+        pa.field("sim", pa.float64(), nullable=False),
+        pa.field("auc_judd", pa.float64()),  # null-able: nan without fixations
+    ],
+)
