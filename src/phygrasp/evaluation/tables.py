@@ -1,0 +1,187 @@
+"""Tables I, III and IV-sim from simulated trials, with Wilson 95% intervals, as csv, md and tex.
+
+Per instance and method: top-1 success = the rank-0 trial succeeded; top-5 success = any of the
+trials of rank 0..4 succeeded. An instance of the set with no trial for a method (the method gave
+no pair) counts as a failure, so every method is judged on the same instances. Rates are in %,
+each with its Wilson score interval (z = 1.96), because the test sets here are small.
+
+The paper's own numbers (Tables I, III, IV of the paper) are typed reference values, written as a
+separately labelled block (``source`` = "paper") and never mixed into ours.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+
+Z95 = 1.959963984540054
+COLUMNS = [("general", 1), ("general", 5), ("hard", 1), ("hard", 5)]
+NAMES = {
+    "analytical": "Analytical (upper bound)",
+    "physics_blind": "Physics-blind analytical",
+    "contact_graspnet": "Contact-GraspNet (ACRONYM weights)",
+    "phygrasp": "PhyGrasp",
+    "phygrasp_no_local": "w/o Local",
+    "phygrasp_no_global": "w/o Global",
+    "phygrasp_no_language": "w/o Language",
+}
+# paper Table I / III: general top-1, top-5, hard top-1, top-5 (%)
+PAPER_TABLE_I = {
+    "Analytical": (78.0, 92.1, 70.0, 87.6), "GraspNet": (56.4, 83.2, 50.5, 77.6),
+    "VGN": (34.1, 45.9, 33.6, 43.5), "PhyGrasp": (61.5, 86.0, 59.7, 79.2),
+}
+PAPER_TABLE_III = {
+    "w/o Local": (46.4, 81.3, 44.6, 76.5), "w/o Global": (60.2, 86.3, 53.5, 79.4),
+    "w/o Language": (61.0, 86.7, 55.1, 77.8), "PhyGrasp": (61.5, 86.0, 59.7, 79.2),
+}
+# paper Table IV (real robot, top-5 success over 5 trials): (banana, hammer, bottle, overall)
+PAPER_TABLE_IV = {
+    ("GraspNet", "normal"): (0.2, 0.2, 1.0, 0.5), ("GraspNet", "challenging"): (0.0, 0.2, 0.0, 0.2),
+    ("PhyGrasp", "normal"): (0.4, 0.6, 1.0, 0.7), ("PhyGrasp", "challenging"): (0.6, 0.6, 1.0, 0.7),
+}
+SCENARIO_COLUMNS = ("banana", "hammer", "bottle")
+
+
+def wilson(k, n, z: float = Z95) -> tuple[np.ndarray, np.ndarray]:
+    """Wilson score interval of k successes in n trials (arrays allowed); (nan, nan) when n = 0."""
+    k, n = np.asarray(k, float), np.asarray(n, float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z / (1 + z * z / n) * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return centre - half, centre + half
+
+
+def instance_success(trials: pa.Table, instance_ids, top_k: int) -> np.ndarray:
+    """(len(instance_ids),) bool: some trial of rank < top_k succeeded (False without trials)."""
+    df = trials.select(["instance_id", "rank", "success"]).to_pandas()
+    ok = df[(df["rank"] < top_k) & df["success"]]["instance_id"].unique()
+    return np.isin(np.asarray(list(instance_ids), dtype=object), ok)
+
+
+def rate(trials: pa.Table, instance_ids, top_k: int) -> dict:
+    """Success counts, rate (%) and Wilson interval (%) of top-``top_k`` over ``instance_ids``."""
+    hit = instance_success(trials, instance_ids, top_k)
+    k, n = int(hit.sum()), len(hit)
+    lo, hi = wilson(k, n)
+    return {"k": k, "n": n, "rate": 100.0 * k / n if n else float("nan"), "lo": 100.0 * float(lo), "hi": 100.0 * float(hi)}
+
+
+def _cell(r: dict) -> str:
+    return "n/a" if not r["n"] else f"{r['rate']:.1f} [{r['lo']:.1f}, {r['hi']:.1f}]"
+
+
+def success_table(trials: dict[str, pa.Table], sets: dict[str, list[str]], methods: list[str]) -> pd.DataFrame:
+    """Rows per method, the paper's four columns (general/hard x top-1/top-5): one row of numbers
+    per method with k, n, rate, lo, hi for every column, and a formatted ``cell`` per column."""
+    rows = []
+    for m in methods:
+        row = {"source": "ours", "method": NAMES.get(m, m)}
+        for subset, k in COLUMNS:
+            r = rate(trials[m], sets[subset], k)
+            key = f"{subset}_top{k}"
+            row.update({f"{key}_{f}": r[f] for f in ("rate", "lo", "hi", "k", "n")})
+            row[key] = _cell(r)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def paper_table(values: dict[str, tuple]) -> pd.DataFrame:
+    """The paper's reported numbers in the same layout (source "paper")."""
+    rows = []
+    for name, vals in values.items():
+        row = {"source": "paper", "method": name}
+        for (subset, k), v in zip(COLUMNS, vals):
+            row[f"{subset}_top{k}_rate"] = v
+            row[f"{subset}_top{k}"] = f"{v:.1f}"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def scenario_table(trials: dict[str, pa.Table], labels: dict[str, tuple[str, str]], methods: list[str], top_k: int = 5) -> pd.DataFrame:
+    """Table IV-sim: per method and condition, top-``top_k`` success (%) per scenario object and
+    overall, over the object variants, with Wilson intervals."""
+    rows = []
+    for m in methods:
+        for condition in ("normal", "challenging"):
+            row = {"source": "ours", "method": NAMES.get(m, m), "scenario": condition}
+            for col in (*SCENARIO_COLUMNS, "overall"):
+                ids = [i for i, (obj, cond) in labels.items() if cond == condition and col in (obj, "overall")]
+                r = rate(trials[m], sorted(ids), top_k)
+                row.update({f"{col}_{f}": r[f] for f in ("rate", "lo", "hi", "k", "n")})
+                row[col] = _cell(r)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def paper_scenario_table() -> pd.DataFrame:
+    """The paper's real-robot Table IV (success fractions as %), source "paper"."""
+    rows = []
+    for (name, condition), vals in PAPER_TABLE_IV.items():
+        row = {"source": "paper", "method": name, "scenario": condition}
+        for col, v in zip((*SCENARIO_COLUMNS, "overall"), vals):
+            row[f"{col}_rate"] = 100.0 * v
+            row[col] = f"{100.0 * v:.0f}"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _markdown(df: pd.DataFrame, cols: list[str], headers: list[str]) -> str:
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in df[cols].itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def _latex(df: pd.DataFrame, cols: list[str], headers: list[str]) -> str:
+    def esc(s):
+        return str(s).replace("&", r"\&").replace("%", r"\%").replace("_", r"\_")
+
+    lines = [r"\begin{tabular}{l" + "c" * (len(cols) - 1) + "}", r"\toprule", " & ".join(headers) + r" \\", r"\midrule"]
+    lines += [" & ".join(esc(v) for v in row) + r" \\" for row in df[cols].itertuples(index=False)]
+    return "\n".join(lines + [r"\bottomrule", r"\end{tabular}"])
+
+
+def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: str, kind: str) -> list[Path]:
+    """``out_stem``.csv (ours and paper rows, all numbers), .md and .tex (ours, then the paper's
+    numbers as a separately labelled reference block). ``kind``: "success" (Tables I, III) or
+    "scenario" (Table IV-sim)."""
+    out_stem = Path(out_stem)
+    out_stem.parent.mkdir(parents=True, exist_ok=True)
+    if kind == "success":
+        cols = ["method"] + [f"{s}_top{k}" for s, k in COLUMNS]
+        headers = ["Method", "General top-1", "General top-5", "Hard top-1", "Hard top-5"]
+    else:
+        cols = ["method", "scenario", *SCENARIO_COLUMNS, "overall"]
+        headers = ["Method", "Scenario", "Banana", "Hammer", "Bottle", "Overall"]
+    note = ("Success % with Wilson 95% interval [lo, hi]; top-1: the rank-0 grasp held; top-5: any of the "
+            "first five held; an instance without grasps counts as a failure.")
+    csv = out_stem.with_suffix(".csv")
+    pd.concat([ours, paper], ignore_index=True).to_csv(csv, index=False)
+    md = out_stem.with_suffix(".md")
+    md.write_text(f"# {title}\n\n{note}\n\n{_markdown(ours, cols, headers)}\n\n"
+                  f"## Reference: the paper's reported numbers (typed from the paper, not computed here)\n\n"
+                  f"{_markdown(paper, cols, headers)}\n")
+    tex = out_stem.with_suffix(".tex")
+    tex.write_text(f"% {title}. {note}\n{_latex(ours, cols, headers)}\n\n% Reference: the paper's reported numbers\n"
+                   f"{_latex(paper, cols, headers)}\n")
+    return [csv, md, tex]
+
+
+def write_tables(trials: dict[str, pa.Table], sets: dict[str, list[str]], out_dir: Path, main_methods: list[str],
+                 ablation_methods: list[str], scenario_trials: dict[str, pa.Table] | None = None,
+                 scenario_labels: dict[str, tuple[str, str]] | None = None, scenario_methods: list[str] | None = None) -> dict[str, list[Path]]:
+    """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``; the paths."""
+    out_dir = Path(out_dir)
+    written = {
+        "table1": write_table(success_table(trials, sets, main_methods), paper_table(PAPER_TABLE_I), out_dir / "table1",
+                              "Table I: simulated grasp success on the general and hard test sets", "success"),
+        "table3": write_table(success_table(trials, sets, ablation_methods), paper_table(PAPER_TABLE_III), out_dir / "table3",
+                              "Table III: ablations of the bridge network", "success"),
+    }
+    if scenario_trials is not None:
+        written["table4_sim"] = write_table(scenario_table(scenario_trials, scenario_labels, scenario_methods), paper_scenario_table(),
+                                            out_dir / "table4_sim", "Table IV-sim: the paper's real-world scenarios in simulation (top-5)", "scenario")
+    return written
