@@ -296,3 +296,18 @@ AFFORDANCE_METRICS = _schema(
         pa.field("auc_judd", pa.float64()),  # null-able: nan without fixations
     ],
 )
+
+# --- evaluation: ranked contact pairs of one method, the input of its trials (phygrasp.evaluation) --
+RANKED_PAIRS = _schema(
+    "ranked_pairs",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("rank", pa.int32(), nullable=False),  # 0 = the method's best pair
+        pa.field("p1", vec3, nullable=False),  # m, object frame: contact of finger 1
+        pa.field("p2", vec3, nullable=False),  # m, contact of finger 2
+        pa.field("n1", vec3, nullable=False),  # outward unit surface normal at p1
+        pa.field("n2", vec3, nullable=False),  # outward unit surface normal at p2
+        pa.field("score", pa.float64(), nullable=False),  # the method's own score (see evaluation.methods)
+    ],
+)
