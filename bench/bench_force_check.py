@@ -1,7 +1,15 @@
-"""Force-check throughput: clarabel with data updates vs a rebuild per candidate vs one cvxpy
-problem per pair (the authors' approach), plus end-to-end labelling of a two-part hammer.
+"""Force-check benchmark of issue 3, on real candidate pairs of generated objects with sampled
+materials (the pipeline's own generator, reader and material sampler), in one run:
 
-    .venv/bin/python bench/bench_force_check.py [--n 1000] [--cvxpy-n 50] [--samples 1000]
+  (a) ours: screened per-wrench clarabel SOCPs, one ForceChecker.check per instance
+  (b) one cvxpy problem built and solved per pair, as the authors did (a random subset, timed
+      and extrapolated to pairs/s; agreement reported on that subset)
+  (c) ours with one thread (threadpoolctl limits BLAS/OpenMP pools to 1)
+
+plus ours without screens (every SOCP solved) as a cross-check, and end-to-end labelling time
+per instance (single thread) projected to the paper's 193,856 instances.
+
+    .venv/bin/python bench/bench_force_check.py [--pairs 6000] [--cvxpy-n 300] [--per-category 2] [--configs 3]
 """
 
 from __future__ import annotations
@@ -13,64 +21,117 @@ import time
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 
 from phygrasp.gripper import Gripper  # noqa: E402
-from phygrasp.grasps import label_instances, sample_clouds  # noqa: E402
+from phygrasp.grasps import DEFAULT_PARAMS, label_instances, sample_clouds  # noqa: E402
+from phygrasp.grasps.candidates import CODE, PENDING, REASONS, sample_candidates  # noqa: E402
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities  # noqa: E402
-from test_grasps_forces import cvxpy_reference, random_pairs  # noqa: E402
-from test_grasps_helpers import hammer_parts, instance, tables, write_object  # noqa: E402
+from phygrasp.grasps.geometry import PartUnion  # noqa: E402
+from phygrasp.grasps.labels import STAGE  # noqa: E402
+from phygrasp.materials import load_materials, sample_instances  # noqa: E402
+from phygrasp.objects import load_parts  # noqa: E402
+from phygrasp.objects.catalog import build_objects  # noqa: E402
+from phygrasp.objects.generator import generate_dataset  # noqa: E402
+from phygrasp.rng import rng_for  # noqa: E402
+from test_grasps_helpers import CvxpyForceCheck  # noqa: E402
+
+PAPER_INSTANCES = 193_856
+SEED = 0
 
 
-def bench_checker(n: int, tilt: float, per_call: int) -> tuple[float, int]:
-    """Seconds per candidate when ``per_call`` candidates share one solver build."""
-    pairs, mus, _ = random_pairs(n, seed=1)
-    checker = ForceChecker(Gripper(), disturbance_gravities(9.81, tilt))
-    fmax = np.full((n, 2), 1e3)
+def dataset(tmp: Path, per_category: int, configs: int):
+    ids = generate_dataset(tmp / "data_v0", None, per_category, SEED)
+    objects, _ = build_objects(tmp / "data_v0", ids, tmp / "objects", "meshes", {}, 0.2, "synthetic")
+    return objects, sample_instances(objects, load_materials(), configs, SEED), tmp / "objects"
+
+
+def candidate_groups(objects, instances, objects_dir, gripper, n_pairs: int):
+    """Per instance, the candidates that reach the force check (as labelling draws them), until
+    at least ``n_pairs`` pairs; instances taken in a seeded random order over categories."""
+    rows = {r["object_id"]: r for r in objects.to_pylist()}
+    unions, groups, total = {}, [], 0
+    insts = instances.to_pylist()
+    for j in np.random.default_rng(SEED).permutation(len(insts)):
+        inst = insts[j]
+        oid = inst["object_id"]
+        if oid not in unions:
+            unions[oid] = PartUnion(load_parts(objects_dir, rows[oid]))
+        fr, fm = np.asarray(inst["part_friction"]), np.asarray(inst["part_max_force"])
+        c = sample_candidates(unions[oid], DEFAULT_PARAMS["n_samples"], fr, np.asarray(inst["part_preference"]), gripper, rng_for(SEED, STAGE, inst["instance_id"]))
+        ok = c.code == PENDING
+        parts = np.stack([c.part1[ok], c.part2[ok]], axis=1).astype(np.int64)
+        groups.append({"args": (c.p1[ok], c.n1[ok], c.p2[ok], c.n2[ok], c.axis[ok], fr[parts], fm[parts]), "mass": inst["mass"], "com": np.asarray(inst["com"])})
+        total += int(ok.sum())
+        if total >= n_pairs:
+            break
+    return groups, total
+
+
+def run_ours(groups, checker):
+    """(seconds, codes, solves) for all groups, decisions only (margins are for kept pairs)."""
     t0 = time.perf_counter()
-    solves = 0
-    for start in range(0, n, per_call):
-        sl = slice(start, start + per_call)
-        r = checker.check(*(x[sl] for x in pairs), mus[sl], fmax[sl], 0.3, np.zeros(3))
+    codes, solves = [], 0
+    for g in groups:
+        r = checker.check(*g["args"], g["mass"], g["com"], margins=False)
+        codes.append(r.code)
         solves += r.n_solves
-    return (time.perf_counter() - t0) / n, solves
+    return time.perf_counter() - t0, np.concatenate(codes), solves
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--n", type=int, default=1000)
-    ap.add_argument("--cvxpy-n", type=int, default=50)
-    ap.add_argument("--samples", type=int, default=1000)
+    ap.add_argument("--pairs", type=int, default=6000)
+    ap.add_argument("--cvxpy-n", type=int, default=300)
+    ap.add_argument("--per-category", type=int, default=2)
+    ap.add_argument("--configs", type=int, default=3)
     args = ap.parse_args()
-
-    print(f"force check, {args.n} random antipodal-ish pairs (0.3 kg, both SOCPs where s* <= F)")
-    for tilt in (0.0, 10.0):
-        K = len(disturbance_gravities(9.81, tilt))
-        upd, solves = bench_checker(args.n, tilt, args.n)
-        reb, _ = bench_checker(args.n, tilt, 1)
-        print(f"  K={K}: update {upd * 1e3:.3f} ms/candidate ({solves / (upd * args.n):.0f} solves/s), rebuild each {reb * 1e3:.3f} ms/candidate")
-
-    pairs, mus, _ = random_pairs(args.cvxpy_n, seed=1)
-    grip, grav = Gripper(), disturbance_gravities(9.81, 10.0)
-    t0 = time.perf_counter()
-    for j in range(args.cvxpy_n):
-        cvxpy_reference(*(x[j] for x in pairs), mus[j], np.full(2, 1e3), 0.3, np.zeros(3), grav, grip)
-    print(f"  K=5: cvxpy per pair {(time.perf_counter() - t0) / args.cvxpy_n * 1e3:.1f} ms/candidate (n={args.cvxpy_n})")
+    gripper = Gripper()
+    grav = disturbance_gravities(DEFAULT_PARAMS["gravity"], DEFAULT_PARAMS["disturbance_tilt_deg"])
 
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        obj = write_object(tmp, "hammer", hammer_parts(), ["head", "handle"])
-        insts = [instance(obj, i, [0.45, 0.4], [7850, 700], [1e5, 1e3], preference=[0.5, 0.5]) for i in range(4)]
-        objects, instances = tables([obj], insts)
+        objects, instances, objects_dir = dataset(Path(tmp), args.per_category, args.configs)
+        groups, n = candidate_groups(objects, instances, objects_dir, gripper, args.pairs)
+        print(f"{n} candidate pairs from {len(groups)} instances ({objects.num_rows} generated objects, 17 categories); K={len(grav)} wrenches, F={gripper.grip_force} N")
+
+        t_a, codes, solves_a = run_ours(groups, ForceChecker(gripper, grav))
+        with threadpool_limits(limits=1):
+            t_c, codes_c, _ = run_ours(groups, ForceChecker(gripper, grav))
+        t_full, codes_full, solves_full = run_ours(groups, ForceChecker(gripper, grav, screen=False))
+
+        flat = [(g, j) for g in groups for j in range(len(g["args"][0]))]
+        pick = np.sort(np.random.default_rng(SEED).choice(len(flat), size=min(args.cvxpy_n, len(flat)), replace=False))
+        ref = CvxpyForceCheck(gripper, grav, compiled=False)
         t0 = time.perf_counter()
-        clouds = sample_clouds(objects, tmp, 2048, seed=0)
-        t_cloud = time.perf_counter() - t0
-        _, _, s = label_instances(instances, objects, tmp, clouds, Gripper(), {"n_samples": args.samples}, seed=0)
-    print(f"labelling: cloud {t_cloud * 1e3:.0f} ms/object; {s['wall_time_s'] / s['n_instances']:.3f} s/instance "
-          f"({args.samples} samples, {s['n_solves'] / s['n_instances']:.0f} solves, solver {s['solve_time_s'] / s['n_instances']:.3f} s); "
-          f"codes {({k: v for k, v in s['reason_counts'].items() if v})}")
+        ref_codes = []
+        for i in pick:
+            g, j = flat[i]
+            p1, n1, p2, n2, axis, mu, fmax = (a[j] for a in g["args"])
+            ref_codes.append(ref.decide({"p1": p1, "n1": n1, "p2": p2, "n2": n2, "axis": axis, "mu": mu, "fmax": fmax, "mass": g["mass"], "com": g["com"]})[0])
+        t_b = time.perf_counter() - t0
+        ours_sub = np.array([REASONS[c] for c in codes[pick]])
+        ref_codes = np.array(ref_codes)
+
+        clouds = sample_clouds(objects, objects_dir, 2048, SEED)
+        with threadpool_limits(limits=1):
+            _, _, s = label_instances(instances, objects, objects_dir, clouds, gripper, {}, SEED)
+
+    feas = codes == CODE["feasible"]
+    rate_a, rate_b, rate_c = n / t_a, len(pick) / t_b, n / t_c
+    print(f"{'path':<44}{'pairs':>7}{'s':>9}{'pairs/s':>10}  agreement (feasible or not)")
+    print(f"{'(a) ours: screens + per-wrench clarabel':<44}{n:>7}{t_a:>9.3f}{rate_a:>10.0f}  -  ({solves_a} solves)")
+    print(f"{'(b) cvxpy, one problem per pair':<44}{len(pick):>7}{t_b:>9.3f}{rate_b:>10.1f}  {np.mean((ours_sub == 'feasible') == (ref_codes == 'feasible')):.4f} with (a) on these {len(pick)} (reason codes {np.mean(ours_sub == ref_codes):.4f})")
+    print(f"{'(c) ours, 1 thread':<44}{n:>7}{t_c:>9.3f}{rate_c:>10.0f}  {np.mean(codes_c == codes):.4f} with (a)")
+    print(f"{'    ours without screens (every SOCP)':<44}{n:>7}{t_full:>9.3f}{n / t_full:>10.0f}  {np.mean((codes_full == CODE['feasible']) == feas):.4f} with (a) ({solves_full} solves)")
+    print(f"ratio (a)/(b) = {rate_a / rate_b:.0f}x   (c)/(b) = {rate_c / rate_b:.0f}x   feasible share {feas.mean():.3f}")
+    per = s["wall_time_s"] / s["n_instances"]
+    print(f"labelling, 1 thread: {s['n_instances']} instances x {DEFAULT_PARAMS['n_samples']} samples in {s['wall_time_s']:.1f} s = {per:.3f} s/instance "
+          f"({s['n_solves'] / s['n_instances']:.0f} solves, solver {s['solve_time_s'] / s['n_instances']:.3f} s); labelled {s['n_labelled']}, rejected {s['n_rejected']} {s['reject_reasons']}")
+    print(f"projected: {PAPER_INSTANCES} instances x {per:.3f} s = {PAPER_INSTANCES * per / 3600:.2f} core-hours (target <= 8)")
+    print("candidate codes:", {k: v for k, v in s["reason_counts"].items() if v})
 
 
 if __name__ == "__main__":
