@@ -68,6 +68,7 @@ def make_tables(n_objects: int = 6, configs: int = 2, n_points: int = 256, d_glo
     proj_global = rng.normal(size=(3, d_global)).astype(np.float32)
     proj_lang = rng.normal(size=(2, d_language)).astype(np.float32)
     objs, clouds, glob, local = [], [], [], []
+    n_test, n_val = round(n_objects * test_fraction), round(n_objects * val_fraction)
     rows: dict[str, list] = {k: [] for k in ("iid", "oid", "lang", "pos", "neg", "aff", "split", "hard")}
     for o in range(n_objects):
         oid = f"obj{o:04d}"
@@ -79,8 +80,7 @@ def make_tables(n_objects: int = 6, configs: int = 2, n_points: int = 256, d_glo
         objs.append(oid), clouds.append((xyz, nrm, part))
         anchors = r.choice(n_points, min(n_points, 4 * max_pairs), replace=False)
         pairs = antipodal_pairs(xyz, nrm, anchors, max_width)
-        frac = o / max(n_objects, 1)
-        split = "test" if frac >= 1 - test_fraction else "val" if frac >= 1 - test_fraction - val_fraction else "train"
+        split = "test" if o >= n_objects - n_test else "val" if o >= n_objects - n_test - n_val else "train"
         for c in range(configs):
             preferred = c % 2
             pos = pairs[part[pairs[:, 0]] == preferred][:max_pairs]

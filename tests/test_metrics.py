@@ -1,0 +1,71 @@
+"""Affordance metrics on hand-computed cases."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from phygrasp.metrics import affordance_metrics, affordance_metrics_batch, auc_judd, kld, sim, summarise
+
+
+def test_identical_maps_kld_zero_sim_one():
+    g = np.array([0.0, 0.2, 1.0, 0.6, 0.1])
+    m = affordance_metrics(g, g)
+    assert m["kld"] == pytest.approx(0.0, abs=1e-9)
+    assert m["sim"] == pytest.approx(1.0)
+
+
+def test_scale_of_prediction_does_not_matter_but_clipping_does():
+    g = np.array([0.0, 0.5, 1.0, 0.25])
+    assert sim(0.5 * g, g) == pytest.approx(1.0)
+    # values above 1 are clipped before normalising: [0, 1, 1, 0.5] is not g's shape
+    assert sim(2.0 * g, g) < 1.0
+
+
+def test_disjoint_maps_sim_zero_and_large_kld():
+    g = np.array([1.0, 1.0, 0.0, 0.0])
+    p = np.array([0.0, 0.0, 1.0, 1.0])
+    assert sim(p, g) == pytest.approx(0.0)
+    # each g mass 0.5 sees p = 0: 0.5 * log(0.5 / 1e-12) twice
+    assert kld(p, g) == pytest.approx(np.log(0.5 / 1e-12), rel=1e-6)
+
+
+def test_hand_computed_sim_and_kld():
+    g = np.array([0.0, 1.0, 1.0, 2.0]) / 2.0  # -> [0, .25, .25, .5] after normalising
+    p = np.array([1.0, 1.0, 1.0, 1.0])  # -> uniform .25
+    assert sim(p, g) == pytest.approx(0.25 + 0.25 + 0.25)
+    assert kld(p, g) == pytest.approx(0.5 * np.log(2.0), rel=1e-6)
+
+
+def test_auc_judd_perfect_constant_and_reversed():
+    rng = np.random.default_rng(0)
+    gt = rng.random(500)
+    assert auc_judd(gt, gt) > 0.99
+    assert auc_judd(np.full(500, 0.3), gt) == pytest.approx(0.5)
+    assert auc_judd(1.0 - gt, gt) < 0.01
+
+
+def test_auc_judd_hand_computed():
+    # fixations at 0 (pred .9) and 1 (pred .2); others pred .5, .1
+    gt = np.array([1.0, 0.8, 0.0, 0.0])
+    pred = np.array([0.9, 0.2, 0.5, 0.1])
+    # thresholds .9: tp .5 fp 0; .2: tp 1, fp .5 -> area .5*.75 + .5*1 = 0.875
+    assert auc_judd(pred, gt) == pytest.approx(0.875)
+
+
+def test_auc_judd_undefined_without_fixations():
+    assert np.isnan(auc_judd(np.ones(4), np.full(4, 0.2)))
+
+
+def test_batch_matches_single_and_summary_sets():
+    rng = np.random.default_rng(1)
+    gt, pred = rng.random((3, 64)), rng.random((3, 64))
+    batch = affordance_metrics_batch(pred, gt)
+    for k in range(3):
+        single = affordance_metrics(pred[k], gt[k])
+        for name in ("kld", "sim", "auc_judd"):
+            assert batch[name][k] == pytest.approx(single[name])
+    frame = pd.DataFrame({"method": "m", "instance_id": ["a", "b", "c"], "kld": [1.0, 2.0, 3.0], "sim": [0.1, 0.2, 0.3], "auc_judd": [0.5, 0.6, np.nan]})
+    table = summarise(frame, hard_ids=["c", "b"]).set_index("set")
+    assert table.loc["test", "n"] == 3 and table.loc["test", "kld"] == pytest.approx(2.0)
+    assert table.loc["hard", "n"] == 2 and table.loc["hard", "kld"] == pytest.approx(2.5)
+    assert table.loc["hard", "auc_judd"] == pytest.approx(0.6)
