@@ -200,6 +200,8 @@ def test_bad_data_and_non_convergence_are_never_positive():
     r = ForceChecker(Gripper(), grav).check(*bad, fmax, 0.2, np.zeros(3))
     assert r.code[3] == CODE["solver_failure"]
     np.testing.assert_array_equal(np.delete(r.code, 3), np.delete(good.code, 3))
+    r = ForceChecker(Gripper(), grav).check(*args, fmax, float("nan"), np.zeros(3))  # no usable wrench at all
+    assert np.all(r.code == CODE["solver_failure"]) and r.n_solves == 0
     # a solver that cannot converge (1 iteration): no candidate is positive, with or without screens
     for screen in (True, False):
         r = ForceChecker(Gripper(), grav, max_iter=1, screen=screen).check(*args, fmax, 0.2, np.zeros(3))
