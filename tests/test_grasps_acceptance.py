@@ -10,7 +10,7 @@ from phygrasp.grasps.candidates import CODE, PENDING, REASONS, sample_candidates
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities
 from phygrasp.grasps.geometry import PartUnion
 from phygrasp.rng import rng_for
-from test_grasps_helpers import HEAD_CENTER, HEAD_EXTENTS, hammer_parts
+from test_grasps_helpers import HEAD_CENTER, hammer_parts
 
 G0 = 9.81
 # the materials table's values (friction, density kg/m^3, max normal force 10^fragility N)
