@@ -1,0 +1,102 @@
+"""Evaluation methods: the analytical order, the physics-blind instance and ranking, the
+predictions adapter, and evaluate's trial rows (on generated scenario objects)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+import pytest
+
+from phygrasp.evaluation import methods, scenarios
+from phygrasp.grasps import label_instances, sample_clouds
+from phygrasp.gripper import Gripper
+from phygrasp.objects.catalog import build_objects
+from phygrasp.schemas import PREDICTIONS, RANKED_PAIRS, SIM_TRIALS
+
+PARAMS = {"n_samples": 300}
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    """One banana, hammer and pill bottle, both conditions, with clouds and analytical labels."""
+    root = tmp_path_factory.mktemp("eval")
+    ids = scenarios.scenario_objects(root / "raw", seed=0, n_variants=1)
+    objects, _ = build_objects(root / "raw", ids, root / "objects", "meshes", {}, 0.2, "synthetic")
+    instances, _ = scenarios.scenario_instances(objects)
+    clouds = sample_clouds(objects, root / "objects", 512, 0)
+    grasps, _, _ = label_instances(instances, objects, root / "objects", clouds, Gripper(), PARAMS, 0)
+    return {"root": root, "objects": objects, "instances": instances, "clouds": clouds, "grasps": grasps}
+
+
+def _rows(table: pa.Table, iid: str) -> list[dict]:
+    return sorted((r for r in table.to_pylist() if r["instance_id"] == iid), key=lambda r: r["rank"])
+
+
+def test_analytical_is_a_seeded_permutation_of_the_positives(world):
+    grasps = world["grasps"]
+    a, b, c = (methods.analytical(grasps, s) for s in (0, 0, 1))
+    assert a.schema.equals(RANKED_PAIRS, check_metadata=True)
+    for i, iid in enumerate(grasps.column("instance_id").to_pylist()):
+        pos = {tuple(p) for p in grasps.column("pos_p1")[i].as_py()}
+        ranked = _rows(a, iid)
+        assert [r["rank"] for r in ranked] == list(range(len(pos)))
+        assert {tuple(r["p1"]) for r in ranked} == pos  # every positive exactly once
+        assert ranked == _rows(b, iid)  # same seed, same order
+    first = [r["p1"] for r in _rows(a, grasps.column("instance_id")[0].as_py())]
+    assert first != [r["p1"] for r in _rows(c, grasps.column("instance_id")[0].as_py())]
+    assert first != grasps.column("pos_p1")[0].as_py()  # not the labeller's (sorted) order
+
+
+def test_blind_instance_uniform_friction_no_limit_geometric_com(world):
+    objects = {r["object_id"]: r for r in world["objects"].to_pylist()}
+    for inst in world["instances"].to_pylist():
+        obj = objects[inst["object_id"]]
+        blind = methods.blind_instance(inst, obj)
+        assert blind["part_friction"] == [0.5] * obj["n_parts"]
+        assert min(blind["part_max_force"]) >= 1e9
+        volume = np.asarray(obj["part_volume"])
+        centroid = volume @ np.asarray(obj["part_centroid"]) / volume.sum()
+        np.testing.assert_allclose(blind["com"], centroid, atol=1e-12)
+        assert blind["mass"] == pytest.approx(inst["mass"])
+    heavy = world["instances"].filter(pa.compute.equal(world["instances"].column("instance_id"), "hammer-0900:001")).to_pylist()[0]
+    assert np.linalg.norm(np.subtract(methods.blind_instance(heavy, objects[heavy["object_id"]])["com"], heavy["com"])) > 0.02
+
+
+def test_physics_blind_ranks_by_margin_and_ignores_materials(world):
+    w = world
+    pairs, _ = methods.physics_blind(w["instances"], w["objects"], w["root"] / "objects", w["clouds"], Gripper(), PARAMS, 0)
+    for iid in set(pairs.column("instance_id").to_pylist()):
+        score = [r["score"] for r in _rows(pairs, iid)]
+        assert score == sorted(score, reverse=True) and min(score) >= 1.0
+    # blind to materials: the overripe banana gives the same pairs as a firm banana under its id
+    firm = w["instances"].filter(pa.compute.equal(w["instances"].column("instance_id"), "banana-0900:000")).to_pylist()[0]
+    firm["instance_id"], firm["config_index"] = "banana-0900:001", 1
+    disguised, _ = methods.physics_blind(pa.Table.from_pylist([firm], schema=w["instances"].schema), w["objects"],
+                                         w["root"] / "objects", w["clouds"], Gripper(), PARAMS, 0)
+    assert _rows(disguised, "banana-0900:001") == _rows(pairs, "banana-0900:001")
+    assert len(_rows(pairs, "banana-0900:001")) > 0
+
+
+def test_from_predictions_renumbers_ranks_per_instance():
+    rows = [{"instance_id": iid, "rank": rank, "i": 0, "j": 1, "p1": [k, 0, 0], "p2": [k, 1, 0], "n1": [-1, 0, 0], "n2": [1, 0, 0],
+             "width": 1.0, "affordance_i": 0.5, "affordance_j": 0.5, "match_prob": 0.9, "score": 1.0 - rank / 10}
+            for k, (iid, rank) in enumerate([("b", 3), ("a", 0), ("b", 1), ("a", 2)])]
+    out = methods.from_predictions(pa.Table.from_pylist(rows, schema=PREDICTIONS))
+    assert out.schema.equals(RANKED_PAIRS, check_metadata=True)
+    assert out.column("instance_id").to_pylist() == ["a", "a", "b", "b"]
+    assert out.column("rank").to_pylist() == [0, 1, 0, 1]
+    assert [p[0] for p in out.column("p1").to_pylist()] == [1, 3, 2, 0]
+
+
+def test_evaluate_simulates_the_top_k_of_each_instance(world):
+    w = world
+    inst = w["instances"].filter(pa.compute.is_in(w["instances"].column("instance_id"), pa.array(["pill_bottle-0900:000", "banana-0900:001"])))
+    pairs = methods.analytical(w["grasps"], 0)
+    pairs = pairs.filter(pa.compute.invert(pa.compute.equal(pairs.column("instance_id"), "banana-0900:001")))  # no pairs: no rows
+    trials = methods.evaluate(pairs, "analytical", inst, w["objects"], w["root"] / "objects", Gripper(), {}, w["root"] / "cache", top_k=2)
+    assert trials.schema.equals(SIM_TRIALS, check_metadata=True)
+    assert trials.column("instance_id").to_pylist() == ["pill_bottle-0900:000"] * 2
+    assert trials.column("rank").to_pylist() == [0, 1]
+    assert set(trials.column("method").to_pylist()) == {"analytical"}
+    assert all(r in ("success", "slipped", "broke", "collision_on_approach") for r in trials.column("reason").to_pylist())
+    assert trials.column("success").to_pylist() == [r == "success" for r in trials.column("reason").to_pylist()]

@@ -1,0 +1,74 @@
+"""Success tables: Wilson intervals, top-1 / top-5 semantics, layouts and files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pytest
+
+from phygrasp.evaluation import tables
+from phygrasp.schemas import SIM_TRIALS
+
+
+def trials_of(outcomes: dict[str, str], method: str = "m") -> pa.Table:
+    """outcomes: instance id -> per-rank string of 1/0 (success per rank)."""
+    rows = [{"instance_id": iid, "method": method, "rank": r, "success": c == "1", "reason": "success" if c == "1" else "slipped",
+             "max_force_per_part": [1.0], "lift_height": 0.1, "duration_s": 0.01}
+            for iid, s in outcomes.items() for r, c in enumerate(s)]
+    return pa.Table.from_pylist(rows, schema=SIM_TRIALS)
+
+
+def test_wilson_matches_hand_values():
+    lo, hi = tables.wilson(8, 10)
+    assert (float(lo), float(hi)) == pytest.approx((0.4902, 0.9433), abs=5e-5)  # textbook 8/10
+    lo, hi = tables.wilson(0, 5)
+    assert float(lo) == pytest.approx(0.0, abs=1e-12) and float(hi) == pytest.approx(0.4345, abs=5e-5)
+    lo, hi = tables.wilson(np.array([5, 50]), np.array([10, 100]))  # more data, narrower, same centre
+    assert hi[1] - lo[1] < hi[0] - lo[0]
+    assert np.isnan(tables.wilson(0, 0)).all()
+
+
+def test_top1_is_rank0_top5_is_any_of_first_five_missing_is_failure():
+    t = trials_of({"a": "10000", "b": "00010", "c": "000001", "d": "0"})
+    ids = ["a", "b", "c", "d", "e"]  # e: no trials at all
+    assert tables.instance_success(t, ids, 1).tolist() == [True, False, False, False, False]
+    assert tables.instance_success(t, ids, 5).tolist() == [True, True, False, False, False]  # c's hit is rank 5
+    r = tables.rate(t, ids, 5)
+    assert (r["k"], r["n"], r["rate"]) == (2, 5, 40.0)
+    assert r["lo"] < 40.0 < r["hi"]
+
+
+def test_table_layout_has_every_method_and_four_columns(tmp_path):
+    sets = {"general": ["a", "b", "c", "d"], "hard": ["c", "d"]}
+    trials = {"analytical": trials_of({"a": "1", "b": "01", "c": "1", "d": "0"}), "physics_blind": trials_of({"a": "0"}),
+              "contact_graspnet": trials_of({}), "phygrasp": trials_of({"c": "00001"})}
+    ours = tables.success_table(trials, sets, list(trials))
+    assert ours["method"].tolist() == [tables.NAMES[m] for m in trials]
+    assert "Contact-GraspNet (ACRONYM weights)" in ours["method"].tolist()
+    for subset, k in tables.COLUMNS:
+        assert f"{subset}_top{k}" in ours and f"{subset}_top{k}_lo" in ours
+    row = ours.set_index("method").loc["Analytical (upper bound)"]
+    assert (row["general_top1_rate"], row["general_top5_rate"], row["hard_top1_rate"], row["hard_top5_rate"]) == (50.0, 75.0, 50.0, 50.0)
+    assert ours.set_index("method").loc["PhyGrasp", "hard_top5_rate"] == 50.0
+    paths = tables.write_table(ours, tables.paper_table(tables.PAPER_TABLE_I), tmp_path / "table1", "Table I", "success")
+    assert [p.suffix for p in paths] == [".csv", ".md", ".tex"]
+    csv = pd.read_csv(paths[0])
+    assert csv.groupby("source").size().to_dict() == {"ours": 4, "paper": 4}
+    assert csv.set_index("method").loc["GraspNet", "general_top1_rate"] == 56.4
+    md = paths[1].read_text()
+    assert md.index("| Analytical (upper bound) |") < md.index("Reference: the paper") < md.index("| GraspNet |")
+    assert "General top-1 | General top-5 | Hard top-1 | Hard top-5" in md
+    assert r"\begin{tabular}" in paths[2].read_text()
+
+
+def test_scenario_table_per_object_condition_and_overall(tmp_path):
+    labels = {f"{o}{k}:{c}": (o, ["normal", "challenging"][c]) for o in ("banana", "hammer", "bottle") for k in range(5) for c in (0, 1)}
+    ok = {iid: "1" if cond == "normal" or obj == "bottle" else "0" for iid, (obj, cond) in labels.items()}
+    t = tables.scenario_table({"phygrasp": trials_of(ok)}, labels, ["phygrasp"])
+    assert t["scenario"].tolist() == ["normal", "challenging"]
+    ch = t.set_index("scenario").loc["challenging"]
+    assert (ch["banana_rate"], ch["hammer_rate"], ch["bottle_rate"], ch["overall_n"]) == (0.0, 0.0, 100.0, 15)
+    assert ch["overall_rate"] == pytest.approx(100 / 3)
+    paths = tables.write_table(t, tables.paper_scenario_table(), tmp_path / "t4", "Table IV-sim", "scenario")
+    assert "| Method | Scenario | Banana | Hammer | Bottle | Overall |" in paths[1].read_text()
