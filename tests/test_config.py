@@ -52,3 +52,10 @@ def test_simulation_schema_defaults_are_the_harness_defaults():
     code = {**trial.DEFAULTS, **decomposition.DEFAULTS}
     code.pop("gravity")  # the top-level `gravity` key feeds every stage
     assert schema == code
+
+
+def test_grasps_schema_defaults_are_the_labeller_defaults():
+    from phygrasp.grasps import DEFAULT_PARAMS
+
+    schema = {k: v for k, v in config.validate({})["grasps"].items() if k not in ("n_points", "n_figures")}
+    assert schema == {k: v for k, v in DEFAULT_PARAMS.items() if k != "gravity"}
