@@ -18,7 +18,7 @@ def _small(model_cfg, width=16):
     return cfg
 
 
-SMALL = {"seg_model": _small(vision.SEG_MODEL), "cls_model": _small(vision.CLS_MODEL), "points_per_pass": 128, "epochs": 6, "batch_size": 6, "lr": 3e-3, "threads": 2}
+SMALL = {"seg_width": 16, "cls_width": 16, "points_per_pass": 128, "epochs": 6, "batch_size": 6, "lr": 3e-3, "threads": 2}
 
 
 @pytest.fixture(scope="module")
@@ -159,10 +159,31 @@ def test_extract_from_official_checkpoints_without_pretraining(toy, tmp_path):
     torch.manual_seed(1)
     cfg = {**SMALL}
     for kind, n_cls in (("seg", 50), ("cls", 40)):
-        model = vision.build_model(cfg[f"{kind}_model"], n_cls)
+        model = vision.build_model(vision.resolve_cfg(cfg)[f"{kind}_model"], n_cls)
         torch.save({"model": {f"module.{k}": v for k, v in model.state_dict().items()}}, tmp_path / f"{kind}.pth")
         cfg[f"{kind}_checkpoint"] = str(tmp_path / f"{kind}.pth")
     g, loc, ids = vision.extract_vision(clouds.slice(0, 3), None, cfg)
     assert g.shape == (3, 256) and loc.shape == (3, 256, 16) and len(ids) == 3
     with pytest.raises(ValueError, match="no checkpoint_dir"):
         vision.extract_vision(clouds.slice(0, 1), None, SMALL)
+
+
+def test_batchnorm_recalibration_matches_batch_statistics(toy):
+    """After recalibration on one batch, eval-mode outputs equal train-mode (batch-stat) outputs
+    on that batch (up to the unbiased/biased variance factor)."""
+    clouds, _ = toy
+    ids, xyz, normals, _ = vision.clouds_arrays(clouds.slice(0, 6))
+    cfg = vision.resolve_cfg(SMALL)
+    torch.manual_seed(0)
+    cls = vision.build_model(cfg["cls_model"], 4)
+    data = {"ids": ids, "xyz": xyz, "normals": normals}
+    vision.recalibrate_batchnorm(cls, "cls", data, cfg, seed=0)
+    sel = [vision.rng_for(0, "recalibrate_batchnorm", "cls", i).choice(xyz.shape[1], cfg["points_per_pass"], replace=False) for i in ids]
+    pos, _, cls_x = vision.model_inputs(np.stack([xyz[k][s] for k, s in enumerate(sel)]), np.stack([normals[k][s] for k, s in enumerate(sel)]))
+    with torch.no_grad():
+        cls.eval()
+        ev = vision.global_features(cls, pos, cls_x)
+        cls.train()
+        tr = vision.global_features(cls, pos, cls_x)
+    assert cls.encoder.encoder[1][0].convs[0][1].momentum is not None  # momentum restored
+    np.testing.assert_allclose(ev.numpy(), tr.numpy(), rtol=0.05, atol=0.05 * float(tr.abs().mean()))
