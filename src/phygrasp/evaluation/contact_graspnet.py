@@ -11,8 +11,10 @@ Pipeline for one object (``predict_object``):
    segmentation mask says which points are the object.
 2. The cloud goes to the world frame (z-up, table at z = 0) and is centred on its mean: the port
    was trained on such clouds, as its three shipped sample scenes show (their points have mean 0
-   and a z-up table), not on camera-frame clouds. Up to ``max_points`` points (seeded subset), FPS
-   to 2048 centres, one 6-DoF grasp and confidence per centre.
+   and a z-up table), not on camera-frame clouds. Up to ``max_points`` points (a seeded subset) in
+   RANDOM order, as the shipped scenes are ordered: the first-k ball query then keeps a random
+   subset of each ball, as in training; pixel order would bias it to the ball's top rows. FPS to
+   2048 centres, one 6-DoF grasp and confidence per centre.
 3. ``grasp_contacts``: each grasp whose contact point lies on the object becomes two finger contacts
    in the object frame: the line through the grasp centre along the closing (baseline) axis is
    intersected with the part meshes; the fingers start ``gripper.max_width / 2`` either side of
@@ -52,9 +54,9 @@ DEFAULTS = {
     "image_width": 640,
     "image_height": 480,
     "fov_deg": 45.0,  # vertical field of view
-    "camera_distance": 0.9,  # m from the object's bounding-box centre
+    "camera_distance": 0.6,  # m from the object's bounding-box centre
     "elevation_deg": [35.0, 65.0],  # camera elevation above the table, drawn uniformly
-    "table_size": 1.0,  # m, side of the square table plane under the object
+    "table_size": 0.6,  # m, side of the square table plane under the object
     "max_points": 20000,  # the port's input size (a seeded subset of the depth cloud)
     "gripper_depth": 0.1034,  # m, Panda hand: grasp frame origin to the fingertip contact line
     "max_grasps": 50,  # ranked grasps kept per object (by confidence, on the object only)
@@ -229,7 +231,7 @@ def predict_object(parts: list[trimesh.Trimesh], gripper: Gripper, seed: int, ke
     rng = rng_for(seed, "eval", "contact_graspnet", key)
     view = render_cloud(parts, rng, c)
     world = view.world()
-    keep = np.sort(rng.choice(len(world), size=min(len(world), int(c["max_points"])), replace=False))
+    keep = rng.permutation(len(world))[: int(c["max_points"])]  # random order, as the shipped scenes
     world, on_object = world[keep], view.on_object[keep]
     mean = world.mean(0)
     out = run_network(world - mean, c["gripper_depth"])
