@@ -42,7 +42,7 @@ def test_pairs_respect_distance_gripper_and_opposing_normals(trained, min_distan
         np.testing.assert_allclose(np.stack(group["p1"]), data.xyz[o][group["i"]], rtol=1e-6)
         np.testing.assert_allclose(np.stack(group["n2"]), data.normals[o][group["j"]], rtol=1e-6)
         assert list(group["rank"]) == list(range(len(group))) and len(group) <= 5
-        assert np.all(np.diff(group["score"]) <= 0)  # ranked by score
+        assert group["score"].iloc[0] == group["score"].max()  # top-1 is the best-scored pair
         assert group["i"].nunique() == len(group)  # one pair per anchor
     assert maps.num_rows == int((data.split == "test").sum())
     values = np.concatenate(maps.column("affordance").to_pylist())
@@ -69,3 +69,14 @@ def test_anchor_suppression_keeps_spacing_and_order():
 def test_unknown_inference_key_is_refused():
     with pytest.raises(ValueError, match="top_n"):
         resolve_cfg({"top_n": 3})
+
+
+def test_diverse_top_prefers_pairs_without_shared_points():
+    from phygrasp.network.inference import diverse_top
+
+    xyz = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0.1, 0.1, 0], [0, 0.2, 0], [0.1, 0.2, 0]], float)
+    i = np.array([0, 2, 1, 4])
+    j = np.array([1, 1, 0, 5])  # pair 1 shares point 1 with pair 0; pair 2 repeats pair 0 reversed
+    score = np.array([0.9, 0.8, 0.85, 0.5])
+    assert diverse_top(xyz, i, j, score, 2, 0.01).tolist() == [0, 3]
+    assert diverse_top(xyz, i, j, score, 3, 0.01).tolist() == [0, 3, 1]  # fill: shared point ok, repeat not

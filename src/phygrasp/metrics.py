@@ -84,6 +84,18 @@ def per_instance_table(method: str, instance_ids: list[str], pred: np.ndarray, g
     return pd.DataFrame({"method": method, "instance_id": list(instance_ids), **m})
 
 
+def table_metrics(method: str, pred, gt) -> pd.DataFrame:
+    """``per_instance_table`` of two tables with ``instance_id`` and ``affordance`` (list) columns,
+    e.g. PREDICTED_AFFORDANCE against GRASPS, over the prediction's instances (all must be in ``gt``)."""
+    truth = dict(zip(gt.column("instance_id").to_pylist(), gt.column("affordance").to_pylist()))
+    ids = pred.column("instance_id").to_pylist()
+    missing = [i for i in ids if i not in truth]
+    if missing:
+        raise KeyError(f"{len(missing)} predicted instances lack a ground-truth map, e.g. {missing[0]}")
+    p = np.array(pred.column("affordance").to_pylist(), np.float64)
+    return per_instance_table(method, ids, p, np.array([truth[i] for i in ids], np.float64))
+
+
 def summarise(per_instance: pd.DataFrame, hard_ids) -> pd.DataFrame:
     """Table II: per method, the mean of each metric over all given (test) instances ("test") and
     over those in ``hard_ids`` ("hard"), with the instance count n (nan-valued AUCs skipped)."""

@@ -12,10 +12,12 @@ best point among the admissible ones:
 - within the gripper: |p_j - p_i| <= gripper.max_width.
 
 The match probability is the sigmoid of the classifier's logit averaged over both finger orders
-(a grasp (i, j) is the grasp (j, i)). A pair's score is that probability times the mean predicted
-affordance of its two points. Pairs are ranked by score; a pair whose two points both lie within
-``anchor_spacing`` of an already ranked pair's (in either order) is a duplicate and skipped; the
-first ``top_k`` are kept, one per anchor, hence spread over anchors.
+(a grasp (i, j) is the grasp (j, i)); ``partner_candidates`` > 0 scores only that many admissible
+partners nearest the anchor in embedding space (faster; 0 = all, the authors' argmax). A pair's
+score is that probability times the mean predicted affordance of its two points. The top_k
+(``diverse_top``), one pair per anchor: best score first, preferring pairs that share no point
+neighbourhood (``anchor_spacing``) with a chosen pair, then filling with any pair that is not a
+repeat of a chosen one; ``rank`` is that selection order (rank 0 = the best score).
 """
 
 from __future__ import annotations
@@ -43,6 +45,8 @@ DEFAULTS = {
     "opposing_normal_deg": 45.0,
     "anchor_spacing": 0.01,  # m
     "batch_size": 16,
+    "partner_candidates": 0,  # >0: score only this many admissible partners nearest in embedding space
+    "threads": 1,
 }
 
 
@@ -103,11 +107,37 @@ def admissible_partners(anchors: np.ndarray, xyz: np.ndarray, normals: np.ndarra
     return (dist >= max(cfg["min_distance"], gripper.min_width)) & (dist <= gripper.max_width) & opposed
 
 
+def diverse_top(xyz: np.ndarray, i: np.ndarray, j: np.ndarray, score: np.ndarray, k: int, spacing: float) -> np.ndarray:
+    """Indices of up to ``k`` pairs (i, j), best score first. First pass: a pair is taken only if
+    neither of its points is within ``spacing`` of a point of a taken pair; second pass fills up
+    with the rest, skipping only pairs whose two points both repeat a taken pair's (either order)."""
+    order = np.argsort(-score, kind="stable")
+    ends = np.stack([xyz[i], xyz[j]], axis=1)  # (n, 2, 3)
+    near = np.linalg.norm(ends[:, None, :, None, :] - ends[None, :, None, :, :], axis=-1) < spacing  # (n, n, 2, 2)
+    shares = near.any(axis=(2, 3))
+    duplicate = (near[:, :, 0, 0] & near[:, :, 1, 1]) | (near[:, :, 0, 1] & near[:, :, 1, 0])
+    keep: list[int] = []
+    for blocked in (shares, duplicate):
+        for c in order:
+            if len(keep) == k:
+                break
+            if c not in keep and not blocked[c, keep].any():
+                keep.append(int(c))
+    return np.array(keep, np.int64)
+
+
 @torch.no_grad()
 def instance_pairs(model: BridgeNet, affordance: np.ndarray, emb: torch.Tensor, xyz: np.ndarray, normals: np.ndarray, cfg: dict, gripper: Gripper) -> dict[str, np.ndarray]:
     """Ranked, de-duplicated pairs of one instance: i, j, match_prob, score (at most top_k)."""
     anchors = anchors_nms(affordance, xyz, cfg["n_anchors"], cfg["anchor_spacing"])
     mask = admissible_partners(anchors, xyz, normals, cfg, gripper)
+    if cfg["partner_candidates"] > 0 and mask.any():
+        dist = torch.cdist(emb[torch.from_numpy(anchors).to(emb.device)], emb).double().cpu().numpy()
+        dist[~mask] = np.inf
+        keep = np.argsort(dist, axis=1, kind="stable")[:, : cfg["partner_candidates"]]
+        near = np.zeros_like(mask)
+        np.put_along_axis(near, keep, True, axis=1)
+        mask &= near
     rows, cols = np.nonzero(mask)
     prob = np.full(mask.shape, -1.0)
     if len(rows):
@@ -120,27 +150,28 @@ def instance_pairs(model: BridgeNet, affordance: np.ndarray, emb: torch.Tensor, 
     i, j = anchors[has], best[has]
     p = prob[has, best[has]]
     score = p * 0.5 * (affordance[i] + affordance[j])
-    keep: list[int] = []
-    for k in np.argsort(-score, kind="stable"):
-        near = lambda a, b: np.linalg.norm(xyz[a] - xyz[b]) < cfg["anchor_spacing"]  # noqa: E731
-        if any((near(i[k], i[m]) and near(j[k], j[m])) or (near(i[k], j[m]) and near(j[k], i[m])) for m in keep):
-            continue
-        keep.append(int(k))
-        if len(keep) == cfg["top_k"]:
-            break
-    keep_a = np.array(keep, np.int64)
-    return {"i": i[keep_a], "j": j[keep_a], "match_prob": p[keep_a], "score": score[keep_a]}
+    keep = diverse_top(xyz, i, j, score, cfg["top_k"], cfg["anchor_spacing"])
+    return {"i": i[keep], "j": j[keep], "match_prob": p[keep], "score": score[keep]}
 
 
 def predict_pairs(model_dir: Path, data: BridgeData, split: str = "test", cfg: dict | None = None, gripper: Gripper | None = None, device: str = "auto") -> tuple[pa.Table, pa.Table]:
     """Ranked grasp pairs (PREDICTIONS) and predicted affordance maps (PREDICTED_AFFORDANCE) for
     every instance of ``split`` (None = all), with the checkpoint ``cfg['checkpoint']`` of
     ``model_dir``. An instance with no admissible pair gets no PREDICTIONS rows (logged)."""
-    from phygrasp.schemas import PREDICTED_AFFORDANCE, PREDICTIONS
-
     cfg = resolve_cfg(cfg)
     gripper = gripper or Gripper()
     dev = pick_device(device)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(cfg["threads"])
+    try:
+        return _predict(model_dir, data, split, cfg, gripper, dev)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _predict(model_dir: Path, data: BridgeData, split: str, cfg: dict, gripper: Gripper, dev: torch.device) -> tuple[pa.Table, pa.Table]:
+    from phygrasp.schemas import PREDICTED_AFFORDANCE, PREDICTIONS
+
     model, meta = load_model(model_dir, cfg["checkpoint"], dev)
     inputs = DeviceInputs(data, meta["variant"], dev)
     indices = data.indices(split)
