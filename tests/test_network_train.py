@@ -114,3 +114,20 @@ def test_no_language_variant_needs_and_uses_the_neutral_feature(tmp_path, data):
         train_bridge("no_language", without, SMALL, seed=0, out_dir=tmp_path / "x", device="cpu")
     metrics = train_bridge("no_language", data, {**SMALL, "epochs": 1}, seed=0, out_dir=tmp_path / "y", device="cpu")
     assert np.isfinite(metrics["val_loss"]) and np.isfinite(metrics["val_sim"])
+
+
+def test_language_carries_the_part_preference(tmp_path):
+    """In the synthetic data only the language says which part is preferred: the full model puts
+    its top-1 anchor on that part, the neutral-sentence ablation cannot beat chance by much."""
+    from phygrasp.network import predict_pairs
+
+    t = make_tables(n_objects=12, configs=4, n_points=192, d_global=16, d_language=12, max_pairs=24, seed=7, val_fraction=0.17, test_fraction=0.34)
+    d = BridgeData.from_tables(t["vision"], t["language"], t["grasps"], t["splits"], t["clouds"], t["neutral"])
+    parts = {r["object_id"]: np.array(r["part_index"]) for r in t["clouds"].to_pylist()}
+    cfg = {**SMALL, "epochs": 25, "batch_size": 8, "lr": 3e-3}
+    hit = {}
+    for variant in ("full", "no_language"):
+        train_bridge(variant, d, cfg, seed=0, out_dir=tmp_path / variant, device="cpu")
+        top1 = predict_pairs(tmp_path / variant, d, "test", {"min_distance": 0.005}, device="cpu")[0].to_pandas().query("rank == 0")
+        hit[variant] = np.mean([parts[iid.split(":")[0]][i] == int(iid.split(":")[1]) % 2 for iid, i in zip(top1["instance_id"], top1["i"])])
+    assert hit["full"] >= 0.9 and hit["no_language"] <= 0.75, hit

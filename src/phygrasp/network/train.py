@@ -215,6 +215,8 @@ def train_bridge(variant: str, data: BridgeData, cfg: dict | None, seed: int, ou
                         log_metric(f"{split}_{key}", value, epoch)
                 log_metric("epoch_s", seconds, epoch)
                 log_metric("lr", record["lr"], epoch)
+                for name, sigma in zip(LOSS_NAMES, record["sigma"]):
+                    log_metric(f"sigma_{name}", sigma, epoch)
             meta = {"identity": identity, "variant": variant, "dims": data.dims, "arch": arch, "config": cfg, "seed": int(seed), "epoch": epoch, "metrics": {"train": train, "val": val}}
             if val["loss"] < best["loss"]:
                 best = {"epoch": epoch, "loss": val["loss"]}
