@@ -56,7 +56,7 @@ DEFAULTS = {
     "local_width": 64,
     "embedding": 32,
     "threads": 1,  # one core per variant job: two jobs share the 2 cores far better than 2 threads each
-    "eval_batch_size": 32,
+    "eval_batch_size": 16,
 }
 
 
