@@ -1,7 +1,15 @@
-# CI subset: the whole DAG on ten objects (see scripts/test.sh / tests/test_workflow.py).
+# CI subset: the whole DAG on ten objects (tests/test_workflow.py), sized to stay within minutes.
 shards: 2
 objects:
   categories: [banana, hammer, pill_bottle, mug, bottle, knife, scissors, wine_glass, pot, lamp]
   per_category: 1
 materials:
   configs_per_object: 4
+grasps:
+  n_samples: 400
+features:
+  vision:
+    epochs: 1
+    points_per_pass: 256
+network:
+  epochs: 2

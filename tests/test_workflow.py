@@ -68,6 +68,25 @@ def test_dag_summarises_splits_and_judges_labelled_instances(ci_run):
     assert language.summary.str.len().min() > 20
 
 
+def test_dag_extracts_features_and_trains_every_variant(ci_run):
+    import json
+
+    from phygrasp.features.language import read_language_features
+    from phygrasp.features.vision import read_vision_features
+
+    ids, global_feat, local_feat = read_vision_features(ci_run / "results/features/vision/shard-0.parquet")
+    assert global_feat.shape[1] == 1024 and local_feat.shape[1:] == (2048, 64)
+    _, language, info = read_language_features(ci_run / "results/features/language/shard-0.parquet")
+    assert language.shape[1] == 576 and info["layer"] == 19
+    assert set(json.loads((ci_run / "results/features/probe.json").read_text())) == {"category_from_global", "part_from_local"}
+    splits = pd.read_parquet(ci_run / "results/splits/splits.parquet")
+    for variant in ("full", "no_local", "no_global", "no_language"):
+        assert (ci_run / f"results/models/{variant}/best.safetensors").is_file()
+        pairs = pd.read_parquet(ci_run / f"results/predictions/{variant}/test.parquet")
+        assert set(pairs.instance_id) <= set(splits[splits.split == "test"].instance_id)
+        assert len(pairs) > 0 and (pairs.width <= 0.14 + 1e-9).all()
+
+
 def test_rerun_after_success_does_nothing(ci_run):
     proc = snakemake(ci_run, "-n")
     assert "Nothing to be done" in proc.stdout + proc.stderr
@@ -100,5 +119,6 @@ def test_every_job_has_a_child_run_under_one_parent(ci_run):
     stages = {r.data.tags["stage"] for r in children}
     assert {"generate_objects", "read_objects", "merge_objects", "sample_materials", "plot_dataset_stats",
             "sample_clouds", "label_grasps", "plot_affordance_maps", "summarise_instances", "split_instances",
-            "judge_hard_set"} <= stages
+            "judge_hard_set", "pretrain_vision", "extract_vision", "extract_language", "encode_neutral_sentence",
+            "probe_features", "train_bridge", "predict_grasps"} <= stages
     assert all(r.info.status == "FINISHED" for r in children)

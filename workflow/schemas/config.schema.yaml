@@ -35,3 +35,9 @@ properties:
     $section: language.schema.yaml
   simulation:
     $section: simulation.schema.yaml
+  features:
+    $section: features.schema.yaml
+  network:
+    $section: network.schema.yaml
+  inference:
+    $section: inference.schema.yaml

@@ -45,3 +45,24 @@ def sample_points(local: np.ndarray, point_labels: np.ndarray, object_split, per
         ys.append(point_labels[k, sel])
         ss.append(np.full(len(sel), np.asarray(object_split)[k], dtype=object))
     return np.concatenate(xs), np.concatenate(ys), np.concatenate(ss)
+
+
+def probe_features(vision_shards, clouds, objects, points_per_object: int, seed: int) -> dict:
+    """The two linear probes of the features stage on pipeline artefacts: object category from the
+    global features, and the (category, part) label of cloud points from the local features, each
+    trained on the ``train`` objects and scored on the ``test`` objects of ``objects['split']``.
+
+    vision_shards: ``read_vision_features`` outputs; clouds: a CLOUDS table; objects: object_id,
+    category, part_names, split."""
+    from phygrasp.features.vision import clouds_arrays, part_vocabulary, point_labels
+
+    ids = [i for shard in vision_shards for i in shard[0]]
+    global_feat = np.concatenate([shard[1] for shard in vision_shards])
+    local_feat = np.concatenate([shard[2] for shard in vision_shards])
+    labels = objects.set_index("object_id").loc[ids].reset_index()
+    cloud_ids, _, _, part = clouds_arrays(clouds)
+    part = part[[cloud_ids.index(i) for i in ids]]
+    y_point = point_labels(labels, ids, part, part_vocabulary(labels))
+    x, y, s = sample_points(local_feat, y_point, labels["split"].to_numpy(), points_per_object, seed, ids)
+    return {"category_from_global": linear_probe(global_feat, labels["category"].to_numpy(), labels["split"].to_numpy()),
+            "part_from_local": linear_probe(x, y, s)}

@@ -205,3 +205,16 @@ class DeviceInputs:
             return self.language[b], self.global_feat[obj], self.local_feat[obj], self.xyz[obj]
         pts = torch.from_numpy(np.asarray(points, np.int64)).to(self.device)
         return self.language[b], self.global_feat[obj], self.local_feat[obj[:, None], pts], self.xyz[obj[:, None], pts]
+
+
+def load_bridge_data(vision, language, grasps, splits, clouds, neutral=None) -> BridgeData:
+    """:meth:`BridgeData.from_tables` from artefact paths (lists of shard files; ``splits`` and
+    ``neutral`` single files), each checked against its schema."""
+    from phygrasp.features.language import read_language_features
+    from phygrasp.schemas import (CLOUDS, GRASPS, LANGUAGE_FEATURES, SPLITS, VISION_FEATURES, read_table,
+                                  read_tables)
+
+    neutral_feature = read_language_features(neutral)[1][0] if neutral else None
+    return BridgeData.from_tables(read_tables(vision, VISION_FEATURES), read_tables(language, LANGUAGE_FEATURES),
+                                  read_tables(grasps, GRASPS), read_table(splits, SPLITS), read_tables(clouds, CLOUDS),
+                                  neutral_feature=neutral_feature)

@@ -1,0 +1,92 @@
+# Features: frozen encoders. Vision per OBJECT (geometry only), language per instance.
+
+FEAT = config["features"]
+OFFICIAL_VISION = bool(FEAT["vision"]["seg_checkpoint"] and FEAT["vision"]["cls_checkpoint"])
+VISION_MODEL = [] if OFFICIAL_VISION else ["results/features/vision_model"]
+
+
+rule pretrain_vision:
+    input:
+        clouds=shard_paths("results/clouds/shard-{shard}.parquet"),
+        objects="results/objects/objects.parquet",
+    output:
+        directory("results/features/vision_model"),
+    params:
+        vision=FEAT["vision"],
+        split=config["language"]["split"],
+        seed=config["seed"],
+    threads: 2
+    log:
+        "results/logs/features/pretrain_vision.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/pretrain_vision.py"
+
+
+rule extract_vision:
+    input:
+        clouds="results/clouds/shard-{shard}.parquet",
+        model=VISION_MODEL,
+    output:
+        "results/features/vision/shard-{shard}.parquet",
+    params:
+        vision=FEAT["vision"],
+        seed=config["seed"],
+    threads: 2
+    log:
+        "results/logs/features/extract_vision-{shard}.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/extract_vision.py"
+
+
+rule extract_language:
+    input:
+        "results/language/shard-{shard}.parquet",
+    output:
+        "results/features/language/shard-{shard}.parquet",
+    params:
+        language=FEAT["language"],
+    log:
+        "results/logs/features/extract_language-{shard}.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/extract_language.py"
+
+
+rule encode_neutral_sentence:
+    output:
+        "results/features/language/neutral.parquet",
+    params:
+        language=FEAT["language"],
+    log:
+        "results/logs/features/encode_neutral_sentence.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/encode_neutral_sentence.py"
+
+
+rule probe_features:
+    input:
+        vision=shard_paths("results/features/vision/shard-{shard}.parquet"),
+        clouds=shard_paths("results/clouds/shard-{shard}.parquet"),
+        objects="results/objects/objects.parquet",
+    output:
+        "results/features/probe.json",
+    params:
+        split=config["language"]["split"],
+        points_per_object=FEAT["probe"]["points_per_object"],
+        seed=config["seed"],
+    log:
+        "results/logs/features/probe_features.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/probe_features.py"
+
+
+ALL_TARGETS += rules.probe_features.output

@@ -1,0 +1,56 @@
+# The PhyGrasp bridge network: one training job per variant, then grasp-pair inference.
+
+NET = config["network"]
+BRIDGE_DATA = dict(
+    vision=shard_paths("results/features/vision/shard-{shard}.parquet"),
+    language=shard_paths("results/features/language/shard-{shard}.parquet"),
+    neutral="results/features/language/neutral.parquet",
+    grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+    splits="results/splits/splits.parquet",
+    clouds=shard_paths("results/clouds/shard-{shard}.parquet"),
+)
+
+
+wildcard_constraints:
+    variant="|".join(NET["variants"]),
+
+
+rule train_bridge:
+    input:
+        **BRIDGE_DATA,
+    output:
+        directory("results/models/{variant}"),
+    params:
+        network={k: v for k, v in NET.items() if k not in ("variants", "device")},
+        device=NET["device"],
+        seed=config["seed"],
+    threads: 1
+    log:
+        "results/logs/network/train_bridge-{variant}.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/train_bridge.py"
+
+
+rule predict_grasps:
+    input:
+        **BRIDGE_DATA,
+        model="results/models/{variant}",
+    output:
+        pairs="results/predictions/{variant}/test.parquet",
+        maps="results/predictions/{variant}/affordance.parquet",
+    params:
+        inference=config["inference"],
+        gripper=config["gripper"],
+        device=NET["device"],
+    threads: 1
+    log:
+        "results/logs/network/predict_grasps-{variant}.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/predict_grasps.py"
+
+
+ALL_TARGETS += expand("results/predictions/{variant}/test.parquet", variant=NET["variants"])

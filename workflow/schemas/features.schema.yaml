@@ -1,0 +1,36 @@
+type: object
+additionalProperties: false
+description: frozen-encoder features (phygrasp.features)
+properties:
+  vision:
+    type: object
+    additionalProperties: false
+    description: PointNeXt-S (official openpoints code) segmenter (local 64-d) and classifier (global 1024-d)
+    properties:
+      seg_checkpoint: {type: [string, "null"], default: null, description: official openpoints ShapeNetPart PointNeXt-S .pth; with cls_checkpoint set no pretraining runs}
+      cls_checkpoint: {type: [string, "null"], default: null, description: official openpoints ModelNet40 PointNeXt-S .pth}
+      seg_width: {type: [integer, "null"], minimum: 8, default: null, description: segmenter width (local feature size); null = 64 as the paper}
+      cls_width: {type: [integer, "null"], minimum: 8, default: null, description: classifier width (global feature = 16 x width); null = 64 (1024-d)}
+      points_per_pass: {type: integer, minimum: 64, default: 512, description: points per forward pass (training and extraction)}
+      epochs: {type: integer, minimum: 1, default: 3, description: pretraining epochs (each model)}
+      batch_size: {type: integer, minimum: 1, default: 16}
+      lr: {type: number, exclusiveMinimum: 0, default: 0.001}
+      weight_decay: {type: number, minimum: 0, default: 0.0001}
+      scale_range: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, default: [0.8, 1.2], description: anisotropic scaling augmentation}
+      jitter_sigma: {type: number, minimum: 0, default: 0.001}
+      jitter_clip: {type: number, minimum: 0, default: 0.005}
+      extract_batch_size: {type: integer, minimum: 1, default: 16}
+      threads: {type: integer, minimum: 1, default: 2, description: torch CPU threads}
+  language:
+    type: object
+    additionalProperties: false
+    description: hidden state of a causal LM, mean-pooled over the text's tokens
+    properties:
+      model_path: {type: [string, "null"], default: null, description: null = bundled SmolLM2-135M-Instruct; any local HF model folder or .gguf (e.g. Llama-2-7B)}
+      layer: {type: [integer, "null"], minimum: 0, default: null, description: hidden_states index (0 = embeddings); null = the paper's relative depth 20/32 (19 of SmolLM2's 30 blocks)}
+      batch_size: {type: integer, minimum: 1, default: 16}
+  probe:
+    type: object
+    additionalProperties: false
+    properties:
+      points_per_object: {type: integer, minimum: 1, default: 64, description: cloud points per object in the part-separation probe}

@@ -1,0 +1,29 @@
+type: object
+additionalProperties: false
+description: the PhyGrasp bridge network (phygrasp.network) and its training
+properties:
+  variants:
+    type: array
+    items: {enum: [full, no_local, no_global, no_language]}
+    uniqueItems: true
+    minItems: 1
+    default: [full, no_local, no_global, no_language]
+    description: variants trained and evaluated (full + the paper's ablations)
+  device: {enum: [auto, cpu, cuda], default: auto, description: auto = CUDA when present}
+  epochs: {type: integer, minimum: 1, default: 20, description: training epochs (authors 40)}
+  batch_size: {type: integer, minimum: 1, default: 64, description: instances per step}
+  lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam (max) learning rate}
+  onecycle: {type: boolean, default: true, description: OneCycle schedule}
+  weight_decay: {type: number, minimum: 0, default: 0.0}
+  delta_p: {type: number, minimum: 0, default: 0.4, description: positive embedding margin}
+  delta_n: {type: number, minimum: 0, default: 2.0, description: negative embedding margin}
+  lambda_pos: {type: number, minimum: 0, default: 2.0, description: weight of the positive part of L_emb}
+  points_per_instance: {type: integer, minimum: 1, default: 128, description: cloud points per instance per step for L_g}
+  pairs_per_instance: {type: integer, minimum: 1, default: 16, description: positive and negative pairs each per instance per step}
+  hidden: {type: integer, minimum: 1, default: 256}
+  code: {type: integer, minimum: 1, default: 128, description: language / global branch output}
+  fused: {type: integer, minimum: 1, default: 64, description: fused global code broadcast per point}
+  local_width: {type: integer, minimum: 1, default: 64}
+  embedding: {type: integer, minimum: 1, default: 32}
+  threads: {type: integer, minimum: 1, default: 1, description: torch CPU threads per job (variants train in parallel)}
+  eval_batch_size: {type: integer, minimum: 1, default: 16}

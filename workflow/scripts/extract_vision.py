@@ -1,0 +1,11 @@
+from phygrasp.features.vision import extract_vision, write_vision_features
+from phygrasp.schemas import CLOUDS, read_table
+from phygrasp.workflow import job
+
+smk = snakemake  # noqa: F821
+with job(smk, "extract_vision") as run:
+    model_dir = smk.input.model[0] if smk.input.model else None  # None: official checkpoints in the config
+    global_feat, local_feat, ids = extract_vision(read_table(smk.input.clouds, CLOUDS), model_dir, smk.params.vision,
+                                                  smk.params.seed)
+    write_vision_features(smk.output[0], ids, global_feat, local_feat)
+    run.log_metrics({"objects": len(ids), "d_global": global_feat.shape[1], "d_local": local_feat.shape[2]})
