@@ -1,0 +1,260 @@
+"""Grasp pairs for one user-supplied object and sentence (the paper's use on scanned objects).
+
+Pipeline: read a mesh or point cloud (OBJ/PLY/STL), bring it to metres and z-up, turn it into the
+cloud the networks were trained on (a mesh: area-uniform surface samples with outward face
+normals, as ``phygrasp.grasps.geometry.PartUnion.sample``; a point cloud: PCA normals over the k
+nearest neighbours, oriented away from the centroid, subsampled or padded to ``n_points``), then
+the trained PointNeXt features (``phygrasp.features.vision.extract_vision``), the sentence's LM
+feature (``phygrasp.features.language``, same model and layer as the training features), and the
+bridge network's pair inference (``phygrasp.network.inference.predict_pairs`` on a one-instance
+``BridgeData``). Output: ranked pairs as JSON and a PNG of the predicted affordance map.
+
+Point coordinates in the output are in the INPUT file's frame and units; widths are in metres
+(the gripper's unit).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import trimesh
+
+from phygrasp.gripper import Gripper
+from phygrasp.objects.partnet import Y_UP_TO_Z_UP
+from phygrasp.rng import rng_for
+
+log = logging.getLogger(__name__)
+
+MM_DIAGONAL = 5.0  # --units auto: a bounding-box diagonal above this many units means millimetres
+NORMAL_NEIGHBOURS = 16
+DEFAULT_N_POINTS = 2048  # config grasps.n_points default, used when the results hold no clouds
+
+
+@dataclass
+class Geometry:
+    """An input file as read: a mesh (``faces`` set) or a point cloud (``faces`` None), in the
+    file's own coordinates and units."""
+
+    vertices: np.ndarray  # (V, 3) float64
+    faces: np.ndarray | None  # (F, 3) int64
+    digest: str  # content hash of the file (keys all randomness)
+
+
+def load_geometry(path: Path) -> Geometry:
+    """Read OBJ/PLY/STL (anything trimesh reads): meshes of a scene are concatenated; a file with
+    vertices but no faces is a point cloud."""
+    path = Path(path)
+    digest = hashlib.blake2b(path.read_bytes(), digest_size=8).hexdigest()
+    loaded = trimesh.load(str(path))
+    geoms = loaded.dump() if isinstance(loaded, trimesh.Scene) else [loaded]
+    meshes = [g for g in geoms if isinstance(g, trimesh.Trimesh) and len(g.faces)]
+    if meshes:
+        mesh = trimesh.util.concatenate(meshes) if len(meshes) > 1 else meshes[0]
+        return Geometry(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64), digest)
+    points = [np.asarray(g.vertices, np.float64) for g in geoms if len(getattr(g, "vertices", []))]
+    if not points:
+        raise ValueError(f"{path}: no vertices")
+    return Geometry(np.concatenate(points), None, digest)
+
+
+def to_object_frame(vertices: np.ndarray, units: str, up: str) -> tuple[np.ndarray, float]:
+    """(4, 4) transform from the file's coordinates to metres, z-up, and the scale it applies.
+    ``units`` m | mm | auto (mm when the bounding-box diagonal exceeds ``MM_DIAGONAL``)."""
+    if units == "auto":
+        diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+        units = "mm" if diagonal > MM_DIAGONAL else "m"
+        log.info("units auto: bounding-box diagonal %.4g -> %s", diagonal, units)
+    scale = {"m": 1.0, "mm": 1e-3}[units]
+    rotation = {"z": np.eye(3), "y": Y_UP_TO_Z_UP}[up]
+    transform = np.eye(4)
+    transform[:3, :3] = scale * rotation
+    return transform, scale
+
+
+def pca_normals(xyz: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarray:
+    """(P, 3) unit normals: the least-variance direction of each point's k nearest neighbours,
+    flipped to point away from the cloud's centroid (right for the convex-ish scanned objects
+    the paper used; a deep concavity may get inward normals)."""
+    from scipy.spatial import cKDTree
+
+    k = int(min(max(k, 3), len(xyz)))
+    _, nbr = cKDTree(xyz).query(xyz, k=k)
+    local = xyz[nbr] - xyz[nbr].mean(axis=1, keepdims=True)  # (P, k, 3)
+    _, vecs = np.linalg.eigh(np.einsum("pki,pkj->pij", local, local))
+    normals = vecs[:, :, 0]  # eigenvalues ascending
+    outward = np.einsum("pi,pi->p", normals, xyz - xyz.mean(axis=0)) >= 0
+    return np.where(outward[:, None], normals, -normals)
+
+
+def object_cloud(geom: Geometry, transform: np.ndarray, n_points: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """xyz (n_points, 3) in metres z-up, outward unit normals, and the source index of each point
+    (its row among the point cloud's points; -1 for mesh samples)."""
+    from phygrasp.grasps.geometry import PartUnion
+
+    rng = rng_for(seed, "predict", "cloud", geom.digest)
+    vertices = geom.vertices @ transform[:3, :3].T
+    if geom.faces is not None:
+        union = PartUnion([trimesh.Trimesh(vertices, geom.faces, process=False)])
+        xyz, normals, _, _ = union.sample(n_points, rng)
+        return xyz, normals, np.full(n_points, -1, np.int64)
+    normals = pca_normals(vertices)
+    n = len(vertices)
+    pick = rng.permutation(n)[:n_points] if n >= n_points else np.concatenate([rng.permutation(n), rng.choice(n, n_points - n)])
+    return vertices[pick], normals[pick], pick
+
+
+def language_setup(results: Path, model_path: str | None, layer: int | None) -> tuple[object, object, int]:
+    """(model, tokenizer, layer) matching the training features: the layer and model name come
+    from ``results/features/language``'s metadata when present (``layer`` then must agree or be
+    None), else ``layer`` or the paper's relative depth."""
+    from phygrasp.features.language import default_layer, read_language_features
+    from phygrasp.language.llm import load_causal_lm
+
+    folder = results / "features" / "language"
+    files = [folder / "neutral.parquet"] if (folder / "neutral.parquet").is_file() else sorted(folder.glob("shard-*.parquet"))[:1]
+    recorded = read_language_features(files[0])[2] if files else None
+    model, tokenizer, name = load_causal_lm(model_path)
+    if recorded is None:
+        log.warning("no language features under %s; using %s at layer %s", folder, name, layer)
+        return model, tokenizer, default_layer(model) if layer is None else int(layer)
+    if recorded["model"] != name:
+        raise ValueError(f"the bridge network was trained on features of {recorded['model']!r}, loaded {name!r}; pass its path (--language-model)")
+    if layer is not None and int(layer) != recorded["layer"]:
+        raise ValueError(f"layer {layer} differs from the training features' layer {recorded['layer']}")
+    return model, tokenizer, recorded["layer"]
+
+
+def trained_n_points(results: Path) -> int:
+    """Points per cloud of the workflow's clouds (``results/clouds``), else ``DEFAULT_N_POINTS``."""
+    import pyarrow.parquet as pq
+
+    shards = sorted((results / "clouds").glob("shard-*.parquet"))
+    for shard in shards:
+        f = pq.ParquetFile(shard)
+        if f.metadata.num_rows:
+            return len(f.read_row_group(0, columns=["part_index"]).column(0)[0])
+    return DEFAULT_N_POINTS
+
+
+def bridge_inputs(xyz: np.ndarray, normals: np.ndarray, global_feat: np.ndarray, local_feat: np.ndarray, language: np.ndarray, neutral: np.ndarray | None):
+    """A one-instance, one-object ``BridgeData`` (no labels) for ``predict_pairs``."""
+    from phygrasp.network.data import BridgeData
+
+    empty, offsets = np.zeros((0, 2), np.int64), np.zeros(2, np.int64)
+    return BridgeData(
+        instance_ids=["query"], object_ids=["query"], instance_object=np.zeros(1, np.int64), split=np.array(["test"]),
+        hard=np.zeros(1, bool), language=language.reshape(1, -1).astype(np.float32), neutral=neutral,
+        global_feat=global_feat.reshape(1, -1).astype(np.float32), local_feat=local_feat.reshape(1, *local_feat.shape[-2:]).astype(np.float16),
+        xyz=xyz[None].astype(np.float32), normals=normals[None].astype(np.float32), affordance=np.zeros((1, len(xyz)), np.float32),
+        pos_pairs=empty, pos_offsets=offsets, neg_pairs=empty, neg_offsets=offsets,
+    )
+
+
+def predict(path: Path, text: str, results: Path = Path("results"), variant: str = "full", units: str = "auto", up: str = "z",
+            n_points: int | None = None, gripper: Gripper | None = None, inference: dict | None = None,
+            vision: dict | None = None, language_model: str | None = None, layer: int | None = None,
+            seed: int = 0, device: str = "cpu") -> dict:
+    """Ranked grasp pairs for the object in ``path`` and the instruction ``text``.
+
+    ``results``: the workflow's results folder (``features/vision_model``, ``features/language``,
+    ``models/<variant>``). ``vision``: the features.vision config (only needed for official
+    checkpoints, when there is no ``features/vision_model``). Returns a JSON-able dict: ``pairs``
+    (rank, p1, p2, n1, n2 in the file's frame and units, width in m, score, match_prob,
+    affordance), the cloud (``xyz`` in the file's frame, ``affordance``) and provenance."""
+    import torch
+
+    from phygrasp.features.language import extract_language, neutral_feature
+    from phygrasp.features.vision import extract_vision
+    from phygrasp.network.inference import predict_pairs
+    from phygrasp.network.checkpoint import read_meta
+    from phygrasp.schemas import CLOUDS
+
+    results = Path(results)
+    model_dir = results / "models" / variant
+    inference = dict(inference or {})
+    checkpoint = model_dir / f"{inference.get('checkpoint', 'best')}.safetensors"
+    if not checkpoint.is_file():
+        raise FileNotFoundError(f"{checkpoint}: no trained bridge network (run the workflow's train_bridge for {variant!r})")
+    dims = read_meta(checkpoint)["dims"]
+
+    geom = load_geometry(path)
+    transform, scale = to_object_frame(geom.vertices, units, up)
+    n_points = n_points or trained_n_points(results)
+    xyz, normals, _ = object_cloud(geom, transform, n_points, seed)
+    object_id = f"predict-{geom.digest}"
+    clouds = pa.Table.from_pydict({"object_id": [object_id], "xyz": [xyz.astype(np.float32).tolist()],
+                                   "normals": [normals.astype(np.float32).tolist()], "part_index": [np.zeros(n_points, np.int16).tolist()]}, schema=CLOUDS)
+    vision_dir = results / "features" / "vision_model"
+    global_feat, local_feat, _ = extract_vision(clouds, vision_dir if vision_dir.is_dir() else None, vision or {}, seed)
+
+    with torch.inference_mode():
+        lm, tokenizer, layer = language_setup(results, language_model, layer)
+        lang = extract_language([text], lm, tokenizer, layer, 1)
+        neutral = neutral_feature(lm, tokenizer, layer) if variant == "no_language" else None
+    got = {"d_language": lang.shape[1], "d_global": global_feat.shape[1], "d_local": local_feat.shape[2]}
+    if got != dims:
+        raise ValueError(f"feature sizes {got} do not match the bridge network's {dims}")
+
+    data = bridge_inputs(xyz, normals, global_feat[0], local_feat[0], lang[0], neutral)
+    pairs, maps = predict_pairs(model_dir, data, None, inference, gripper or Gripper(), device)
+    to_file = np.linalg.inv(transform[:3, :3])
+    back = lambda a: (np.asarray(a, np.float64).reshape(-1, 3) @ to_file.T).tolist()  # noqa: E731
+    rot_back = lambda a: (np.asarray(a, np.float64).reshape(-1, 3) @ (to_file * scale).T).tolist()  # noqa: E731
+    p = pairs.to_pydict()
+    ranked = [{"rank": int(r), "p1": a, "p2": b, "n1": na, "n2": nb, "width": float(w), "score": float(s), "match_prob": float(m),
+               "affordance": [float(ai), float(aj)], "index": [int(i), int(j)]}
+              for r, a, b, na, nb, w, s, m, ai, aj, i, j in zip(p["rank"], back(p["p1"]), back(p["p2"]), rot_back(p["n1"]), rot_back(p["n2"]),
+                                                                 p["width"], p["score"], p["match_prob"], p["affordance_i"], p["affordance_j"], p["i"], p["j"])]
+    if len(ranked) < inference.get("top_k", 5):
+        log.warning("only %d admissible pairs", len(ranked))
+    return {
+        "input": str(path), "text": text, "variant": variant, "checkpoint": str(checkpoint), "language_layer": int(layer),
+        "units_scale_to_m": scale, "up": up, "to_object_frame": transform.tolist(), "n_points": n_points,
+        "pairs": ranked,
+        "xyz": back(xyz), "affordance": np.asarray(maps.column("affordance")[0].values, np.float64).tolist(),
+    }
+
+
+def plot_prediction(result: dict, path: Path, top: int | None = None) -> None:
+    """PNG: the cloud coloured by predicted affordance (3-D scatter), the pairs as lines labelled
+    by rank (best = 1)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    xyz, aff = np.asarray(result["xyz"]), np.asarray(result["affordance"])
+    fig = plt.figure(figsize=(6.4, 6.4))
+    ax = fig.add_subplot(projection="3d")
+    sc = ax.scatter(*xyz.T, c=aff, cmap="viridis", vmin=0.0, vmax=max(1e-6, float(aff.max())), s=4, depthshade=False)
+    fig.colorbar(sc, ax=ax, shrink=0.6, label="predicted affordance")
+    colours = plt.cm.autumn(np.linspace(0, 0.8, max(1, len(result["pairs"]))))
+    for pair, colour in zip(result["pairs"][:top], colours):
+        seg = np.array([pair["p1"], pair["p2"]])
+        ax.plot(*seg.T, color=colour, lw=2.5, marker="o", ms=6)
+        ax.text(*seg.mean(0), str(pair["rank"] + 1), color="black", fontsize=10)
+    centre, half = xyz.mean(0), 0.5 * float(np.ptp(xyz, axis=0).max())
+    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half), zlim=(centre[2] - half, centre[2] + half))
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_title("\n".join([result["text"][i : i + 60] for i in range(0, len(result["text"]), 60)]), fontsize=9)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_prediction(result: dict, out_dir: Path) -> tuple[Path, Path]:
+    """``out_dir/grasps.json`` (everything but the cloud) and ``out_dir/affordance.png``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    json_path, png_path = out_dir / "grasps.json", out_dir / "affordance.png"
+    json_path.write_text(json.dumps({k: v for k, v in result.items() if k not in ("xyz", "affordance")}, indent=1))
+    plot_prediction(result, png_path)
+    return json_path, png_path

@@ -1,0 +1,131 @@
+"""`phygrasp predict` end to end on a generated mug with tiny trained models, plus the input
+handling (units, up axis, point clouds, PCA normals) in-process."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from phygrasp.gripper import Gripper
+from phygrasp.predict import load_geometry, object_cloud, pca_normals, to_object_frame
+
+TEXT = "the body is ripe and fragile, grasp the handle"
+LAYER = 5  # recorded in the language features' metadata; the CLI must use it, not the default 19
+
+
+def _mug() -> trimesh.Trimesh:
+    from phygrasp.objects.generator import generate_object
+
+    obj = generate_object("mug", 0, seed=0)
+    return trimesh.util.concatenate([mesh for _, leaves in obj.parts for _, mesh in leaves])
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    """A results folder with a 1-epoch PointNeXt pair, a 1-epoch bridge network (synthetic data
+    with the real feature sizes) and language-feature metadata naming the bundled LM."""
+    import torch
+
+    from phygrasp.features.language import NEUTRAL_SENTENCE, write_language_features
+    from phygrasp.features.toyshapes import make_objects
+    from phygrasp.features.vision import pretrain_vision
+    from phygrasp.language.llm import bundled_model_path
+    from phygrasp.network.data import BridgeData
+    from phygrasp.network.synthetic import make_tables
+    from phygrasp.network.train import train_bridge
+
+    torch.set_num_threads(2)
+    root = tmp_path_factory.mktemp("results")
+    clouds, labels = make_objects(2, seed=0, n_points=512, test_fraction=0.0)
+    vision_cfg = {"epochs": 1, "seg_width": 16, "cls_width": 16, "points_per_pass": 256, "batch_size": 8, "threads": 2}
+    pretrain_vision(clouds, labels, vision_cfg, 0, root / "features" / "vision_model")
+    d_language = 576  # SmolLM2-135M hidden size
+    t = make_tables(n_objects=6, configs=2, n_points=256, d_global=16 * 16, d_language=d_language, d_local=16)
+    data = BridgeData.from_tables(t["vision"], t["language"], t["grasps"], t["splits"], t["clouds"], neutral_feature=t["neutral"])
+    net_cfg = {"epochs": 1, "batch_size": 8, "hidden": 32, "code": 16, "fused": 16, "local_width": 16, "embedding": 8}
+    train_bridge("full", data, net_cfg, 0, root / "models" / "full", device="cpu")
+    (root / "features" / "language").mkdir(parents=True)
+    write_language_features(root / "features" / "language" / "neutral.parquet", [NEUTRAL_SENTENCE],
+                            np.zeros((1, d_language), np.float32), bundled_model_path().name, LAYER)
+    return root
+
+
+def test_predict_cli_on_generated_mug(results, tmp_path):
+    mesh = _mug()
+    path = tmp_path / "mug.obj"
+    mesh.export(path)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "phygrasp.cli", "predict", str(path), "--text", TEXT,
+                           "--results", str(results), "--out", str(out), "--threads", "2"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads((out / "grasps.json").read_text())
+    pairs = result["pairs"]
+    assert [p["rank"] for p in pairs] == list(range(5))
+    assert result["language_layer"] == LAYER and result["n_points"] == 2048 and result["text"] == TEXT
+    p1, p2 = np.array([p["p1"] for p in pairs]), np.array([p["p2"] for p in pairs])
+    n1, n2 = np.array([p["n1"] for p in pairs]), np.array([p["n2"] for p in pairs])
+    _, dist, _ = trimesh.proximity.closest_point(mesh, np.concatenate([p1, p2]))
+    assert dist.max() < 1e-5  # the fingers touch the object's surface
+    width = np.array([p["width"] for p in pairs])
+    np.testing.assert_allclose(width, np.linalg.norm(p2 - p1, axis=1), rtol=1e-6)
+    assert np.all(width <= Gripper().max_width) and np.all(width >= 0.01)  # inference min_distance
+    np.testing.assert_allclose(np.linalg.norm(n1, axis=1), 1.0, atol=1e-5)
+    assert np.all(np.einsum("ij,ij->i", n1, n2) < -np.cos(np.deg2rad(45.0)))  # opposing faces
+    assert all(0.0 <= p["score"] <= 1.0 for p in pairs) and pairs[0]["score"] == max(p["score"] for p in pairs)
+    png = (out / "affordance.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def test_units_and_up_axis():
+    verts = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 200.0, 0.0], [0.0, 0.0, 50.0]])  # mm, y-up
+    transform, scale = to_object_frame(verts, "auto", "y")
+    assert scale == 1e-3
+    mapped = verts @ transform[:3, :3].T
+    np.testing.assert_allclose(mapped[2], [0.0, 0.0, 0.2])  # file +y (up) becomes +z, in metres
+    np.testing.assert_allclose(mapped[3], [0.0, -0.05, 0.0])  # right-handed: file +z becomes -y
+    assert to_object_frame(verts * 1e-3, "auto", "z")[1] == 1.0
+    assert to_object_frame(verts * 1e-3, "mm", "z")[1] == 1e-3
+
+
+def test_pca_normals_point_outward_on_a_sphere():
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
+    xyz = np.asarray(sphere.vertices) + [0.3, -0.2, 0.1]
+    normals = pca_normals(xyz)
+    radial = (xyz - xyz.mean(0)) / np.linalg.norm(xyz - xyz.mean(0), axis=1, keepdims=True)
+    assert np.einsum("ij,ij->i", normals, radial).min() > 0.98
+
+
+def test_point_cloud_ply_subsampled_and_padded(tmp_path):
+    rng = np.random.default_rng(0)
+    for n, n_points in ((3000, 2048), (700, 2048)):
+        pts = rng.normal(size=(n, 3))
+        pts = 0.04 * pts / np.linalg.norm(pts, axis=1, keepdims=True)
+        path = tmp_path / f"cloud{n}.ply"
+        trimesh.PointCloud(pts).export(path)
+        geom = load_geometry(path)
+        assert geom.faces is None and len(geom.vertices) == n
+        xyz, normals, source = object_cloud(geom, np.eye(4), n_points, seed=0)
+        assert xyz.shape == normals.shape == (n_points, 3)
+        np.testing.assert_allclose(xyz, pts[source], atol=1e-6)  # every point is an input point
+        assert len(np.unique(source)) == min(n, n_points)  # all used when padding, none repeated when subsampling
+        assert np.einsum("ij,ij->i", normals, xyz).min() > 0.9 * 0.04  # outward on the sphere
+
+
+def test_mesh_cloud_is_on_the_surface_with_outward_normals(tmp_path):
+    mesh = _mug()
+    path = tmp_path / "mug_mm.stl"
+    mesh.copy().apply_scale(1000.0).export(path)
+    geom = load_geometry(path)
+    transform, scale = to_object_frame(geom.vertices, "auto", "z")
+    xyz, normals, _ = object_cloud(geom, transform, 1024, seed=0)
+    assert scale == 1e-3
+    _, dist, tri = trimesh.proximity.closest_point(mesh, xyz)
+    assert dist.max() < 1e-6
+    assert np.mean(np.einsum("ij,ij->i", normals, mesh.face_normals[tri]) > 0.99) > 0.95
