@@ -13,3 +13,7 @@ features:
     points_per_pass: 256
 network:
   epochs: 2
+evaluation:
+  contact_graspnet:
+    max_objects: 1
+    max_points: 4096

@@ -64,14 +64,16 @@ def test_blind_instance_uniform_friction_no_limit_geometric_com(world):
 
 def test_physics_blind_ranks_by_margin_and_ignores_materials(world):
     w = world
-    pairs, _ = methods.physics_blind(w["instances"], w["objects"], w["root"] / "objects", w["clouds"], Gripper(), PARAMS, 0)
+    pairs, _, maps = methods.physics_blind(w["instances"], w["objects"], w["root"] / "objects", w["clouds"], Gripper(), PARAMS, 0)
     for iid in set(pairs.column("instance_id").to_pylist()):
         score = [r["score"] for r in _rows(pairs, iid)]
         assert score == sorted(score, reverse=True) and min(score) >= 1.0
+    assert set(maps.column("instance_id").to_pylist()) == set(pairs.column("instance_id").to_pylist())
+    assert all(max(m) == pytest.approx(1.0) for m in maps.column("affordance").to_pylist())
     # blind to materials: the overripe banana gives the same pairs as a firm banana under its id
     firm = w["instances"].filter(pa.compute.equal(w["instances"].column("instance_id"), "banana-0900:000")).to_pylist()[0]
     firm["instance_id"], firm["config_index"] = "banana-0900:001", 1
-    disguised, _ = methods.physics_blind(pa.Table.from_pylist([firm], schema=w["instances"].schema), w["objects"],
+    disguised, _, _ = methods.physics_blind(pa.Table.from_pylist([firm], schema=w["instances"].schema), w["objects"],
                                          w["root"] / "objects", w["clouds"], Gripper(), PARAMS, 0)
     assert _rows(disguised, "banana-0900:001") == _rows(pairs, "banana-0900:001")
     assert len(_rows(pairs, "banana-0900:001")) > 0

@@ -72,3 +72,22 @@ def test_scenario_table_per_object_condition_and_overall(tmp_path):
     assert ch["overall_rate"] == pytest.approx(100 / 3)
     paths = tables.write_table(t, tables.paper_scenario_table(), tmp_path / "t4", "Table IV-sim", "scenario")
     assert "| Method | Scenario | Banana | Hammer | Bottle | Overall |" in paths[1].read_text()
+
+
+def test_table2_lists_every_method_and_set_with_the_paper_block(tmp_path):
+    import pandas as pd
+
+    from phygrasp.evaluation.tables import write_affordance_table
+
+    summary = pd.DataFrame([
+        {"method": "phygrasp", "set": "test", "n": 10, "kld": 0.5, "sim": 0.7, "auc_judd": 0.8},
+        {"method": "physics_blind", "set": "test", "n": 10, "kld": 1.0, "sim": 0.5, "auc_judd": 0.6},
+        {"method": "phygrasp", "set": "hard", "n": 3, "kld": 0.6, "sim": 0.6, "auc_judd": 0.7},
+    ])
+    csv, md, tex = write_affordance_table(summary, tmp_path)
+    table = pd.read_csv(csv)
+    assert set(table[table.source == "ours"].method) == {"PhyGrasp", "Physics-blind analytical map"}
+    assert set(table[table.source == "paper"].method) == {"VGN", "PhyGrasp"}
+    text = md.read_text()
+    assert "| PhyGrasp | hard | 3 | 0.6 | 0.6 | 0.7 |" in text and "AUC-Judd" in text
+    assert r"\begin{tabular}" in tex.read_text()

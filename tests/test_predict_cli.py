@@ -57,30 +57,48 @@ def results(tmp_path_factory) -> Path:
 
 
 def test_predict_cli_on_generated_mug(results, tmp_path):
+    """A part-merged mug exported like a scan (millimetres, y-up): pairs come back in the file's
+    frame, on its surface, with metre widths the gripper can close on."""
+    from phygrasp.objects.partnet import Y_UP_TO_Z_UP
+
     mesh = _mug()
+    scan = trimesh.Trimesh(1000.0 * mesh.vertices @ Y_UP_TO_Z_UP, mesh.faces, process=False)  # inverse rotation
     path = tmp_path / "mug.obj"
-    mesh.export(path)
+    scan.export(path)
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "phygrasp.cli", "predict", str(path), "--text", TEXT,
-                           "--results", str(results), "--out", str(out), "--threads", "2"],
+    proc = subprocess.run([sys.executable, "-m", "phygrasp.cli", "predict", str(path), "--text", TEXT, "--results", str(results),
+                           "--out", str(out), "--units", "auto", "--up", "y", "--threads", "2"],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads((out / "grasps.json").read_text())
     pairs = result["pairs"]
     assert [p["rank"] for p in pairs] == list(range(5))
-    assert result["language_layer"] == LAYER and result["n_points"] == 2048 and result["text"] == TEXT
+    assert result["language_layer"] == LAYER and result["n_points"] == 2048 and result["units_scale_to_m"] == 1e-3
     p1, p2 = np.array([p["p1"] for p in pairs]), np.array([p["p2"] for p in pairs])
     n1, n2 = np.array([p["n1"] for p in pairs]), np.array([p["n2"] for p in pairs])
-    _, dist, _ = trimesh.proximity.closest_point(mesh, np.concatenate([p1, p2]))
-    assert dist.max() < 1e-5  # the fingers touch the object's surface
+    _, dist, tri = trimesh.proximity.closest_point(scan, np.concatenate([p1, p2]))
+    assert dist.max() < 1e-3  # mm: the fingers touch the scan's surface
     width = np.array([p["width"] for p in pairs])
-    np.testing.assert_allclose(width, np.linalg.norm(p2 - p1, axis=1), rtol=1e-6)
-    assert np.all(width <= Gripper().max_width) and np.all(width >= 0.01)  # inference min_distance
+    np.testing.assert_allclose(1000.0 * width, np.linalg.norm(p2 - p1, axis=1), rtol=1e-5)
+    assert np.all(width <= Gripper().max_width) and np.all(width >= 0.01)  # m; inference min_distance
     np.testing.assert_allclose(np.linalg.norm(n1, axis=1), 1.0, atol=1e-5)
     assert np.all(np.einsum("ij,ij->i", n1, n2) < -np.cos(np.deg2rad(45.0)))  # opposing faces
-    assert all(0.0 <= p["score"] <= 1.0 for p in pairs) and pairs[0]["score"] == max(p["score"] for p in pairs)
+    assert np.mean(np.einsum("ij,ij->i", np.concatenate([n1, n2]), scan.face_normals[tri]) > 0.99) >= 0.9  # file-frame normals
+    for p in pairs:
+        assert p["score"] == pytest.approx(p["match_prob"] * np.mean(p["affordance"]))
+    assert pairs[0]["score"] == max(p["score"] for p in pairs)
     png = (out / "affordance.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def test_missing_model_is_a_clean_error(tmp_path, capsys):
+    from phygrasp.cli import main
+
+    path = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.05, 0.05, 0.05)).export(path)
+    assert main(["predict", str(path), "--text", "grasp it", "--results", str(tmp_path / "nothing"), "--out", str(tmp_path / "out")]) == 2
+    assert "no trained bridge network" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
 
 
 def test_units_and_up_axis():

@@ -27,3 +27,10 @@ def start_tracking():
 def end_tracking(status):
     if config["tracking"]["enabled"]:
         tracking.end_invocation(status)
+
+
+def method_pairs(wildcards):
+    """A method's ranked pairs: the network's predictions (PHYGRASP methods), or a baseline's shard."""
+    if wildcards.method in PHYGRASP:
+        return f"results/predictions/{PHYGRASP[wildcards.method]}/test.parquet"
+    return f"results/methods/{wildcards.method}/shard-{wildcards.shard}.parquet"

@@ -41,3 +41,5 @@ properties:
     $section: network.schema.yaml
   inference:
     $section: inference.schema.yaml
+  evaluation:
+    $section: evaluation.schema.yaml

@@ -12,3 +12,19 @@
                                                                        -> (INSTANCES, texts)
     tables.write_tables(trials, sets, out_dir, ...)                    -> csv / md / tex paths
 """
+
+
+def evaluation_ids(splits, max_objects: int | None, seed: int) -> list[str]:
+    """Test instance ids to evaluate a method on: all of them, or (``max_objects``) those of a
+    seeded subset of the test objects, for methods too slow to run on the whole test set."""
+    import numpy as np
+
+    from phygrasp.rng import rng_for
+
+    rows = [r for r in splits.select(["instance_id", "object_id", "split"]).to_pylist() if r["split"] == "test"]
+    objects = sorted({r["object_id"] for r in rows})
+    if max_objects is not None and max_objects < len(objects):
+        keep = rng_for(seed, "eval", "subset").permutation(len(objects))[:max_objects]
+        chosen = {objects[i] for i in np.sort(keep)}
+        rows = [r for r in rows if r["object_id"] in chosen]
+    return sorted(r["instance_id"] for r in rows)

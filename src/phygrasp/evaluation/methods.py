@@ -107,9 +107,10 @@ def blind_instances(instances: pa.Table, objects: pa.Table) -> pa.Table:
 
 
 def physics_blind(instances: pa.Table, objects: pa.Table, objects_dir: Path, clouds: pa.Table, gripper: Gripper,
-                  label_params: dict, seed: int) -> tuple[pa.Table, pa.Table]:
+                  label_params: dict, seed: int) -> tuple[pa.Table, pa.Table, pa.Table]:
     """Pairs of the analytical labeller on the blind instances, ranked by margin (RANKED_PAIRS),
-    and the labeller's rejects (instances it found too few feasible pairs on: no pairs here)."""
+    the labeller's rejects (instances it found too few feasible pairs on: no pairs here) and the
+    blind affordance maps (instance_id, affordance: the map a shape-only labeller would draw)."""
     from phygrasp.grasps import label_instances
 
     grasps, rejects, _ = label_instances(blind_instances(instances, objects), objects, objects_dir, clouds, gripper, label_params, seed)
@@ -118,7 +119,7 @@ def physics_blind(instances: pa.Table, objects: pa.Table, objects_dir: Path, clo
         pairs, normals, margin = _grasp_pairs(grasps, i)
         order = np.argsort(-margin, kind="stable")
         _append(rows, iid, pairs[order], normals[order], margin[order])
-    return _ranked_table(rows), rejects
+    return _ranked_table(rows), rejects, grasps.select(["instance_id", "affordance"])
 
 
 def contact_graspnet(instances: pa.Table, objects: pa.Table, objects_dir: Path, gripper: Gripper, seed: int,

@@ -43,6 +43,9 @@ PAPER_TABLE_IV = {
     ("PhyGrasp", "normal"): (0.4, 0.6, 1.0, 0.7), ("PhyGrasp", "challenging"): (0.6, 0.6, 1.0, 0.7),
 }
 SCENARIO_COLUMNS = ("banana", "hammer", "bottle")
+# paper Table II: affordance map vs ground truth (KLD lower is better; SIM, AUC-Judd higher)
+PAPER_TABLE_II = {"VGN": (5.2622, 0.4452, 0.5026), "PhyGrasp": (0.3783, 0.7306, 0.8545)}
+AFFORDANCE_NAMES = {**NAMES, "physics_blind": "Physics-blind analytical map"}
 
 
 def wilson(k, n, z: float = Z95) -> tuple[np.ndarray, np.ndarray]:
@@ -150,14 +153,19 @@ def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: 
     "scenario" (Table IV-sim)."""
     out_stem = Path(out_stem)
     out_stem.parent.mkdir(parents=True, exist_ok=True)
+    note = ("Success % with Wilson 95% interval [lo, hi]; top-1: the rank-0 grasp held; top-5: any of the "
+            "first five held; an instance without grasps counts as a failure.")
     if kind == "success":
         cols = ["method"] + [f"{s}_top{k}" for s, k in COLUMNS]
         headers = ["Method", "General top-1", "General top-5", "Hard top-1", "Hard top-5"]
+    elif kind == "affordance":
+        cols = ["method", "set", "n", "kld", "sim", "auc_judd"]
+        headers = ["Method", "Set", "n", "KLD (lower better)", "SIM", "AUC-Judd"]
+        note = ("Per-point affordance map vs the analytical ground truth, mean over instances (FACTS.md §5: both "
+                "maps clipped to [0, 1] and sum-normalised; SIM without min-max normalisation, as the authors).")
     else:
         cols = ["method", "scenario", *SCENARIO_COLUMNS, "overall"]
         headers = ["Method", "Scenario", "Banana", "Hammer", "Bottle", "Overall"]
-    note = ("Success % with Wilson 95% interval [lo, hi]; top-1: the rank-0 grasp held; top-5: any of the "
-            "first five held; an instance without grasps counts as a failure.")
     csv = out_stem.with_suffix(".csv")
     pd.concat([ours, paper], ignore_index=True).to_csv(csv, index=False)
     md = out_stem.with_suffix(".md")
@@ -185,3 +193,20 @@ def write_tables(trials: dict[str, pa.Table], sets: dict[str, list[str]], out_di
         written["table4_sim"] = write_table(scenario_table(scenario_trials, scenario_labels, scenario_methods), paper_scenario_table(),
                                             out_dir / "table4_sim", "Table IV-sim: the paper's real-world scenarios in simulation (top-5)", "scenario")
     return written
+
+
+def affordance_table(summary: pd.DataFrame) -> pd.DataFrame:
+    """Table II rows from ``phygrasp.metrics.summarise`` output, methods named, metrics rounded."""
+    out = summary.copy()
+    out["method"] = out["method"].map(lambda m: AFFORDANCE_NAMES.get(m, m))
+    for k in ("kld", "sim", "auc_judd"):
+        out[k] = out[k].round(4)
+    return out
+
+
+def write_affordance_table(summary: pd.DataFrame, out_dir: Path) -> list[Path]:
+    """Table II as ``out_dir``/table2.{csv,md,tex}, with the paper's values as a reference block."""
+    paper = pd.DataFrame([{"method": m, "set": "test", "n": None, "kld": v[0], "sim": v[1], "auc_judd": v[2], "source": "paper"}
+                          for m, v in PAPER_TABLE_II.items()])
+    ours = affordance_table(summary).assign(source="ours")
+    return write_table(ours, paper, Path(out_dir) / "table2", "Table II: predicted affordance maps vs the analytical ground truth", "affordance")

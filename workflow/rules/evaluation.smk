@@ -1,0 +1,148 @@
+# Evaluation: every method's ranked pairs on the test instances, simulated in PyBullet, then the
+# paper's tables.
+
+EVAL = config["evaluation"]
+PHYGRASP = {("phygrasp" if v == "full" else f"phygrasp_{v}"): v for v in NET["variants"]}
+METHODS = EVAL["baselines"] + list(PHYGRASP)
+SIM_PARAMS = config["simulation"] | {"gravity": config["gravity"]}
+CGN = {k: v for k, v in EVAL["contact_graspnet"].items() if k != "max_objects"}
+
+
+wildcard_constraints:
+    method="|".join(METHODS),
+
+
+rule rank_analytical:
+    input:
+        grasps="results/grasps/shard-{shard}.parquet",
+        splits="results/splits/splits.parquet",
+    output:
+        "results/methods/analytical/shard-{shard}.parquet",
+    params:
+        seed=config["seed"],
+    log:
+        "results/logs/evaluation/rank_analytical-{shard}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/rank_analytical.py"
+
+
+rule rank_physics_blind:
+    input:
+        instances="results/instances/shard-{shard}.parquet",
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+        clouds="results/clouds/shard-{shard}.parquet",
+        splits="results/splits/splits.parquet",
+    output:
+        pairs="results/methods/physics_blind/shard-{shard}.parquet",
+        maps="results/methods/physics_blind/affordance-{shard}.parquet",
+    params:
+        gripper=config["gripper"],
+        label=LABEL_PARAMS,
+        seed=config["seed"],
+    log:
+        "results/logs/evaluation/rank_physics_blind-{shard}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/rank_physics_blind.py"
+
+
+rule rank_contact_graspnet:
+    input:
+        instances="results/instances/shard-{shard}.parquet",
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+        splits="results/splits/splits.parquet",
+    output:
+        "results/methods/contact_graspnet/shard-{shard}.parquet",
+    params:
+        gripper=config["gripper"],
+        cgn=CGN,
+        max_objects=EVAL["contact_graspnet"]["max_objects"],
+        seed=config["seed"],
+    log:
+        "results/logs/evaluation/rank_contact_graspnet-{shard}.log",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/rank_contact_graspnet.py"
+
+
+rule simulate_grasps:
+    input:
+        pairs=method_pairs,
+        instances="results/instances/shard-{shard}.parquet",
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+        splits="results/splits/splits.parquet",
+    output:
+        "results/sim/{method}/shard-{shard}.parquet",
+    params:
+        from_predictions=lambda wildcards: wildcards.method in PHYGRASP,
+        simulation=SIM_PARAMS,
+        gripper=config["gripper"],
+        top_k=EVAL["top_k"],
+        hull_cache="results/sim/hulls",
+    log:
+        "results/logs/evaluation/simulate_grasps-{method}-{shard}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/simulate_grasps.py"
+
+
+rule merge_trials:
+    input:
+        shard_paths("results/sim/{{method}}/shard-{shard}.parquet"),
+    output:
+        "results/sim/{method}/trials.parquet",
+    log:
+        "results/logs/evaluation/merge_trials-{method}.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/merge_trials.py"
+
+
+rule make_success_tables:
+    input:
+        trials=expand("results/sim/{method}/trials.parquet", method=METHODS),
+        splits="results/splits/splits.parquet",
+    output:
+        report(multiext("results/tables/table1", ".csv", ".md", ".tex"), caption="../report/table1.rst", category="Tables"),
+        report(multiext("results/tables/table3", ".csv", ".md", ".tex"), caption="../report/table3.rst", category="Tables"),
+    params:
+        methods=METHODS,
+        main=[m for m in ["analytical", "physics_blind", "contact_graspnet", "phygrasp"] if m in METHODS],
+        ablations=[m for m in ["phygrasp_no_local", "phygrasp_no_global", "phygrasp_no_language", "phygrasp"] if m in METHODS],
+    log:
+        "results/logs/evaluation/make_success_tables.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/make_success_tables.py"
+
+
+rule score_affordance_maps:
+    input:
+        predicted=expand("results/predictions/{variant}/affordance.parquet", variant=NET["variants"]),
+        blind=shard_paths("results/methods/physics_blind/affordance-{shard}.parquet") if "physics_blind" in METHODS else [],
+        grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        per_instance="results/tables/affordance_metrics.parquet",
+        table=report(multiext("results/tables/table2", ".csv", ".md", ".tex"), caption="../report/table2.rst", category="Tables"),
+    params:
+        methods=list(PHYGRASP),
+    log:
+        "results/logs/evaluation/score_affordance_maps.log",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/score_affordance_maps.py"
+
+
+ALL_TARGETS += rules.make_success_tables.output + rules.score_affordance_maps.output

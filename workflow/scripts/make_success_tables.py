@@ -1,0 +1,19 @@
+from pathlib import Path
+
+from phygrasp.evaluation.tables import write_tables
+from phygrasp.schemas import SIM_TRIALS, SPLITS, read_table
+from phygrasp.tracking import log_parent_artifacts
+from phygrasp.workflow import job
+
+smk = snakemake  # noqa: F821
+with job(smk, "make_success_tables") as run:
+    splits = read_table(smk.input.splits, SPLITS).to_pandas()
+    test = splits[splits.split == "test"]
+    sets = {"general": sorted(test.instance_id), "hard": sorted(test[test.hard].instance_id)}
+    trials = {m: read_table(path, SIM_TRIALS) for m, path in zip(smk.params.methods, smk.input.trials)}
+    written = write_tables(trials, sets, Path(smk.output[0]).parent, smk.params.main, smk.params.ablations)
+    paths = [p for group in written.values() for p in group]
+    for path in paths:
+        run.log_artifact(path)
+    log_parent_artifacts(paths)
+    run.log_metrics({"general": len(sets["general"]), "hard": len(sets["hard"])})

@@ -1,0 +1,22 @@
+from pathlib import Path
+
+from phygrasp.evaluation import methods
+from phygrasp.gripper import Gripper
+from phygrasp.schemas import INSTANCES, OBJECTS, PREDICTIONS, RANKED_PAIRS, SIM_TRIALS, read_table, read_tables, write_table
+from phygrasp.workflow import job
+
+smk = snakemake  # noqa: F821
+with job(smk, "simulate_grasps") as run:
+    p = smk.params
+    if p.from_predictions:
+        pairs = methods.from_predictions(read_table(smk.input.pairs, PREDICTIONS))
+    else:
+        pairs = read_table(smk.input.pairs, RANKED_PAIRS)
+    # the shard's instances that the method ranked (test instances; a subset for slow methods)
+    instances = read_tables([smk.input.instances], INSTANCES, keep_ids=pairs.column("instance_id").unique())
+    trials = methods.evaluate(pairs, smk.wildcards.method, instances, read_table(smk.input.objects, OBJECTS),
+                              Path(smk.input.objects).parent, Gripper.from_config(p.gripper), p.simulation,
+                              Path(p.hull_cache), p.top_k)
+    write_table(trials, smk.output[0], SIM_TRIALS)
+    success = trials.column("success").to_pylist()
+    run.log_metrics({"trials": len(success), "successes": sum(success)})
