@@ -13,7 +13,7 @@ objects:
   source: synthetic        # synthetic (embedded generator) | partnet
   partnet_root: null       # path to PartNet data_v0 when source is partnet
   categories: null         # null = all
-  per_category: 24
+  per_category: 18        # 17 categories x 18 = 306 objects, x 8 configs = 2,448 instances
   default_real_size: 0.2   # m, PartNet categories missing from objects.real_size (see the schema for the table)
 
 materials:
@@ -58,12 +58,12 @@ language:
     backoff_s: 1.0
   split:
     by: instance           # instance (as the paper) | object
-    train: 0.70
+    train: 0.65
     val: 0.05
-    test: 0.25
+    test: 0.30           # larger than the paper's 5% so the test set has >= 400 instances
   hard_set:
     backend: rules         # rules | local | openai (the paper's A/B prompt)
-    fraction: 0.25         # rules: top share of the test set
+    fraction: 0.30         # rules: top share of the test set (paper: 370 of 10,000; >= 100 here)
 
 simulation:                # PyBullet trials (VGN-like protocol: close, lift 0.1 m, hold)
   time_step: 0.004166666666666667   # 1/240 s
@@ -72,3 +72,9 @@ simulation:                # PyBullet trials (VGN-like protocol: close, lift 0.1
   hold_time: 0.5
   shake_time: 0.0          # > 0 adds a vertical shake after the hold
   max_slip: 0.01           # m relative to the palm
+
+evaluation:
+  baselines: [analytical, physics_blind, contact_graspnet]
+  top_k: 5
+  contact_graspnet:
+    max_objects: 20        # Contact-GraspNet costs ~25 s per object on a CPU: a seeded subset of test objects

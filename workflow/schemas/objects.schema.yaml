@@ -19,7 +19,7 @@ properties:
   per_category:
     type: integer
     minimum: 1
-    default: 24
+    default: 18
     description: objects per category (generated count for synthetic; at most this many for partnet)
   real_size:
     type: object
