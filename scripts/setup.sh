@@ -19,8 +19,10 @@ fi
 echo "[setup] installing the pinned stack into .venv (first run takes ~2-3 min)" >&2
 [ -x .venv/bin/python ] || "$PYTHON" -m venv .venv
 # torch is pinned in the constraints file of the SAME resolve, so no CUDA build is ever pulled.
-.venv/bin/python -m pip install -q --disable-pip-version-check \
+# (The grep drops pip's per-package notes about this machine's unused local index folders.)
+quiet() { "$@" 2>&1 | { grep -v "^WARNING: Location 'file:" || true; }; }
+quiet .venv/bin/python -m pip install -q --disable-pip-version-check \
   -c requirements/constraints.txt -e ".[test]"
-.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -r requirements/no-deps.txt
+quiet .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -r requirements/no-deps.txt
 echo "$want" > "$stamp"
 echo "[setup] done" >&2
