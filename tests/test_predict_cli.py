@@ -78,6 +78,8 @@ def test_predict_cli_on_generated_mug(results, tmp_path):
     n1, n2 = np.array([p["n1"] for p in pairs]), np.array([p["n2"] for p in pairs])
     _, dist, tri = trimesh.proximity.closest_point(scan, np.concatenate([p1, p2]))
     assert dist.max() < 1e-3  # mm: the fingers touch the scan's surface
+    frame = np.asarray(result["to_object_frame"])[:3, :3]
+    assert trimesh.proximity.closest_point(mesh, p1 @ frame.T)[1].max() < 1e-6  # the networks saw the z-up metre mug
     width = np.array([p["width"] for p in pairs])
     np.testing.assert_allclose(1000.0 * width, np.linalg.norm(p2 - p1, axis=1), rtol=1e-5)
     assert np.all(width <= Gripper().max_width) and np.all(width >= 0.01)  # m; inference min_distance

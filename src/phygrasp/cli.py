@@ -68,9 +68,14 @@ def _predict(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``phygrasp`` console script."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    return {"predict": _predict}[args.command](args)
+    try:
+        return {"predict": _predict}[args.command](args)
+    except (FileNotFoundError, ValueError) as exc:  # missing artefacts, mismatched models, bad input files
+        print(f"phygrasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

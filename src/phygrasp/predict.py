@@ -221,9 +221,9 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
     }
 
 
-def plot_prediction(result: dict, path: Path, top: int | None = None) -> None:
-    """PNG: the cloud coloured by predicted affordance (3-D scatter), the pairs as lines labelled
-    by rank (best = 1)."""
+def plot_prediction(result: dict, path: Path) -> None:
+    """PNG: the cloud coloured by predicted affordance (3-D scatter, colour scale from the map's
+    minimum to its maximum), the pairs as lines labelled by rank (best = 1)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -232,10 +232,10 @@ def plot_prediction(result: dict, path: Path, top: int | None = None) -> None:
     xyz, aff = np.asarray(result["xyz"]), np.asarray(result["affordance"])
     fig = plt.figure(figsize=(6.4, 6.4))
     ax = fig.add_subplot(projection="3d")
-    sc = ax.scatter(*xyz.T, c=aff, cmap="viridis", vmin=0.0, vmax=max(1e-6, float(aff.max())), s=4, depthshade=False)
+    sc = ax.scatter(*xyz.T, c=aff, cmap="viridis", s=4, depthshade=False)  # colours span the map's own range
     fig.colorbar(sc, ax=ax, shrink=0.6, label="predicted affordance")
     colours = plt.cm.autumn(np.linspace(0, 0.8, max(1, len(result["pairs"]))))
-    for pair, colour in zip(result["pairs"][:top], colours):
+    for pair, colour in zip(result["pairs"], colours):
         seg = np.array([pair["p1"], pair["p2"]])
         ax.plot(*seg.T, color=colour, lw=2.5, marker="o", ms=6)
         ax.text(*seg.mean(0), str(pair["rank"] + 1), color="black", fontsize=10)
