@@ -15,17 +15,20 @@ def box(extents, offset=(0.0, 0.0, 0.0)):
 
 
 def box_pairs(extents, offset, rng, n=200):
-    """Pairs across each axis of a box through random interior points: positive across the axes
-    narrower than 8 cm, negative across the others (too wide)."""
+    """Pairs across the box's narrowest axis: positive through its middle (30-70 % along the other
+    axes), negative near its rim (2-12 % or 88-98 %), a split a TSDF-only network can learn."""
     ext, lo = np.asarray(extents), np.asarray(offset)
-    pos, neg = [], []
-    for axis in range(3):
-        c = lo + rng.uniform(0.2, 0.8, (n, 3)) * ext
+    axis = int(np.argmin(ext))
+    frac_pos = rng.uniform(0.3, 0.7, (n, 3))
+    frac_neg = rng.uniform(0.02, 0.12, (n, 3))
+    frac_neg = np.where(rng.random((n, 3)) < 0.5, frac_neg, 1 - frac_neg)
+    out = []
+    for frac in (frac_pos, frac_neg):
+        c = lo + frac * ext
         p1, p2 = c.copy(), c.copy()
         p1[:, axis], p2[:, axis] = lo[axis], lo[axis] + ext[axis]
-        (pos if ext[axis] < 0.08 else neg).append((p1, p2))
-    cat = lambda xs, i: np.concatenate([x[i] for x in xs]) if xs else np.zeros((0, 3))
-    return (cat(pos, 0), cat(pos, 1)), (cat(neg, 0), cat(neg, 1))
+        out.append((p1, p2))
+    return out
 
 
 SCENES = {

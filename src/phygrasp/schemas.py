@@ -311,3 +311,17 @@ RANKED_PAIRS = _schema(
         pa.field("score", pa.float64(), nullable=False),  # the method's own score (see evaluation.methods)
     ],
 )
+
+# --- VGN baseline: one TSDF volume per object (phygrasp.vgn.tsdf) ---------------------------------
+VGN_TSDF = _schema(
+    "vgn_tsdf",
+    1,
+    [
+        pa.field("object_id", pa.string(), nullable=False),
+        # (R^3,) C order [i, j, k] along (x, y, z), in [-1, 1]: +1 free, 0 surface, -1 inside/occluded
+        pa.field("tsdf", pa.list_(pa.float32()), nullable=False),
+        pa.field("resolution", pa.int32(), nullable=False),  # R voxels per side
+        pa.field("origin", vec3, nullable=False),  # m, object frame: the workspace's min corner
+        pa.field("voxel_size", pa.float64(), nullable=False),  # m; voxel ijk's centre = origin + (ijk + 0.5) * voxel_size
+    ],
+)
