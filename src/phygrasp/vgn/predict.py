@@ -6,7 +6,7 @@ assumes grasp centres just outside the surface, while our pairs' midpoints lie i
 where the voxel is farther than half the gripper opening from every near-surface voxel; grasps are
 the local maxima (max filter of ``max_filter`` voxels) above ``threshold``, best first, then (a
 smooth blob of high quality has a single peak) further voxels above the threshold by greedy
-non-maximum suppression with the same window, up to 4 x ``max_grasps`` candidates. Each grasp
+non-maximum suppression with the same window, up to 4 x ``max_grasps`` candidates, all ranked by quality. Each grasp
 becomes two contacts: the line through the voxel centre along the predicted closing axis (the
 quaternion's y axis) is cast onto the part meshes (trimesh rays) and the outermost hits within
 +-(width/2 + ``snap_slack_voxels``) are the fingers' contacts, with the surface's outward normals;
@@ -84,7 +84,8 @@ def select_grasps(quality: np.ndarray, width: np.ndarray, volume: Volume, grippe
                 break
         chosen.append(rest[0])
         rest = rest[1:]
-    return np.asarray(chosen, np.int64).reshape(-1, 3), q
+    chosen = np.asarray(chosen, np.int64).reshape(-1, 3)
+    return chosen[np.argsort(-q[tuple(chosen.T)], kind="stable")], q
 
 
 def snap_contacts(union: PartUnion, centres: np.ndarray, axes: np.ndarray, widths: np.ndarray, slack: float):
