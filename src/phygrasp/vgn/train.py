@@ -40,7 +40,7 @@ log = logging.getLogger(__name__)
 
 DEFAULTS = {
     **NET_DEFAULTS,
-    "epochs": 30,
+    "epochs": 12,
     "batch_size": 8,
     "lr": 3e-3,
     "max_positives": 64,
