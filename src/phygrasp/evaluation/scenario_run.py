@@ -1,0 +1,137 @@
+"""Table IV-sim: the paper's real-world scenarios (``scenarios.py``) run end to end in simulation.
+
+For ``n_variants`` generated banana, hammer and pill bottle objects, each in its normal and its
+challenging condition with the matching sentence:
+
+1. objects read with the objects stage's reader, clouds sampled as the grasps stage does
+   (``grasps.n_points``: the cloud size the networks were trained on);
+2. ``analytical`` (upper bound): the analytical labeller's positives in seeded random order;
+   ``physics_blind``: the labeller on the shape-only copy; ``contact_graspnet``: the pretrained
+   network on a rendered depth view (per object, shared by its two conditions);
+3. ``phygrasp``: the trained full bridge network on the workflow's PointNeXt features of the
+   scenario cloud and the LM feature of the instance's sentence (same model and layer as the
+   training features), through the same functions as ``phygrasp predict``;
+4. every method's top-k pairs simulated in PyBullet; top-k success per scenario object and
+   condition with Wilson intervals -> ``table4_sim.{csv,md,tex}``.
+
+An instance a method gives no pair for (e.g. the labeller rejects it) counts as a failure.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from phygrasp.evaluation import methods, scenarios, tables
+from phygrasp.gripper import Gripper
+from phygrasp.schemas import PREDICTIONS
+
+log = logging.getLogger(__name__)
+
+METHODS = ("analytical", "physics_blind", "contact_graspnet", "phygrasp")  # table row order
+VARIANT = "full"  # the bridge network evaluated (results/models/full)
+
+
+def scenario_params(config: dict) -> dict:
+    """The stage's parameters from a validated whole config (the rule passes the same keys)."""
+    grasps = config["grasps"]
+    return {
+        "gripper": config["gripper"],
+        "force_base": config["materials"]["fragility_force_base"],
+        "n_points": grasps["n_points"],
+        "label": {k: v for k, v in grasps.items() if k not in ("n_points", "n_figures")} | {"gravity": config["gravity"]},
+        "simulation": config["simulation"] | {"gravity": config["gravity"]},
+        "contact_graspnet": {k: v for k, v in config["evaluation"]["contact_graspnet"].items() if k != "max_objects"},
+        "top_k": config["evaluation"]["top_k"],
+        "inference": config["inference"],
+        "features": config["features"],
+        "device": config["network"]["device"],
+    }
+
+
+def phygrasp_predictions(instances: pa.Table, texts: dict[str, str], clouds: pa.Table, results_dir: Path,
+                         params: dict, seed: int) -> pa.Table:
+    """PREDICTIONS of the trained full bridge network for every scenario instance with its sentence."""
+    import torch
+
+    from phygrasp.features.language import extract_language
+    from phygrasp.features.vision import clouds_arrays, extract_vision
+    from phygrasp.network.checkpoint import read_meta
+    from phygrasp.network.inference import predict_pairs
+    from phygrasp.predict import bridge_inputs, language_setup
+
+    results_dir = Path(results_dir)
+    model_dir = results_dir / "models" / VARIANT
+    dims = read_meta(model_dir / f"{params['inference']['checkpoint']}.safetensors")["dims"]
+    vision_dir = results_dir / "features" / "vision_model"
+    global_feat, local_feat, object_ids = extract_vision(clouds, vision_dir if vision_dir.is_dir() else None,
+                                                         params["features"]["vision"], seed)
+    _, xyz, normals, _ = clouds_arrays(clouds)
+    row = {oid: k for k, oid in enumerate(object_ids)}
+    iids = instances.column("instance_id").to_pylist()
+    lang_cfg = params["features"]["language"]
+    with torch.inference_mode():
+        lm, tokenizer, layer = language_setup(results_dir, lang_cfg["model_path"], lang_cfg["layer"])
+        lang = extract_language([texts[i] for i in iids], lm, tokenizer, layer, lang_cfg["batch_size"])
+    del lm, tokenizer
+    got = {"d_language": lang.shape[1], "d_global": global_feat.shape[1], "d_local": local_feat.shape[2]}
+    if got != dims:
+        raise ValueError(f"scenario feature sizes {got} do not match the bridge network's {dims}")
+
+    gripper = Gripper.from_config(params["gripper"])
+    out = []
+    for k, (iid, oid) in enumerate(zip(iids, instances.column("object_id").to_pylist())):
+        o = row[oid]
+        data = bridge_inputs(xyz[o], normals[o], global_feat[o], local_feat[o], lang[k], None)
+        pairs, _ = predict_pairs(model_dir, data, None, params["inference"], gripper, params["device"])
+        out.append(pairs.set_column(0, "instance_id", pa.array([iid] * pairs.num_rows, pa.string())))
+    return pa.concat_tables(out).cast(PREDICTIONS) if out else PREDICTIONS.empty_table()
+
+
+def run_scenarios(work_dir: Path, results_dir: Path, params: dict, seed: int, n_variants: int,
+                  table_stem: Path) -> dict:
+    """Generate, label, rank and simulate the scenarios under ``work_dir`` (objects, meshes, hull
+    cache) with the trained models of ``results_dir``; write Table IV-sim to ``table_stem``.{csv,md,tex}.
+
+    ``params``: ``scenario_params`` keys. Returns ``trials`` (method -> SIM_TRIALS), ``labels``
+    (instance_id -> (banana | hammer | bottle, normal | challenging)), ``table`` (the written
+    paths) and ``counts`` (instances, pairs per method, rejects, Contact-GraspNet failures)."""
+    from phygrasp.grasps import label_instances, sample_clouds
+    from phygrasp.objects.catalog import build_objects
+
+    work_dir = Path(work_dir)
+    objects_dir = work_dir / "objects"
+    ids = scenarios.scenario_objects(work_dir / "raw", seed, n_variants)
+    # generated folders are in metres ("unit": "m"): no real-size scaling applies
+    objects, obj_rejects = build_objects(work_dir / "raw", ids, objects_dir, "meshes", {}, 1.0, "synthetic")
+    instances, texts = scenarios.scenario_instances(objects, params["force_base"])
+    labels = scenarios.scenario_labels(instances)
+    log.info("%d scenario objects (%d rejected), %d instances", objects.num_rows, obj_rejects.num_rows, instances.num_rows)
+
+    gripper = Gripper.from_config(params["gripper"])
+    clouds = sample_clouds(objects, objects_dir, params["n_points"], seed)
+    grasps, label_rejects, _ = label_instances(instances, objects, objects_dir, clouds, gripper, params["label"], seed)
+    blind, blind_rejects, _ = methods.physics_blind(instances, objects, objects_dir, clouds, gripper, params["label"], seed)
+    cgn, cgn_info = methods.contact_graspnet(instances, objects, objects_dir, gripper, seed, params["contact_graspnet"])
+    predictions = phygrasp_predictions(instances, texts, clouds, results_dir, params, seed)
+    pairs = {"analytical": methods.analytical(grasps, seed), "physics_blind": blind, "contact_graspnet": cgn,
+             "phygrasp": methods.from_predictions(predictions)}
+
+    trials = {}
+    for method in METHODS:
+        trials[method] = methods.evaluate(pairs[method], method, instances, objects, objects_dir, gripper,
+                                          params["simulation"], work_dir / "hulls", params["top_k"])
+        log.info("%s: %d pairs, %d trials, %d successes", method, pairs[method].num_rows, trials[method].num_rows,
+                 int(np.sum(trials[method].column("success").to_numpy())))
+    ours = tables.scenario_table(trials, labels, list(METHODS), params["top_k"])
+    written = tables.write_table(ours, tables.paper_scenario_table(), table_stem,
+                                 f"Table IV-sim: the paper's real-world scenarios in simulation (top-{params['top_k']}, "
+                                 f"{n_variants} variants per object)", "scenario")
+    counts = {"objects": objects.num_rows, "object_rejects": obj_rejects.num_rows, "instances": instances.num_rows,
+              "analytical_rejects": label_rejects.num_rows, "physics_blind_rejects": blind_rejects.num_rows,
+              "contact_graspnet_failed_objects": sum("error" in v for v in cgn_info.values()),
+              **{f"{m}_pairs": pairs[m].num_rows for m in METHODS}}
+    return {"trials": trials, "labels": labels, "table": written, "counts": counts, "table_rows": ours}

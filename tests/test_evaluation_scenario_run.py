@@ -1,0 +1,106 @@
+"""Table IV-sim end to end on one variant per scenario object, with tiny trained models."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from phygrasp.config import validate
+from phygrasp.evaluation import scenario_run, scenarios
+from phygrasp.evaluation.tables import SCENARIO_COLUMNS, instance_success
+
+LAYER = 5  # recorded in the language features' metadata: the stage must use it
+VISION = {"epochs": 1, "seg_width": 16, "cls_width": 16, "points_per_pass": 256, "batch_size": 8, "threads": 2}
+TOP_K = 3
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    """A results folder with a 1-epoch PointNeXt pair, a 1-epoch full bridge network (synthetic
+    data with the real feature sizes) and language-feature metadata naming the bundled LM."""
+    import torch
+
+    from phygrasp.features.language import NEUTRAL_SENTENCE, write_language_features
+    from phygrasp.features.toyshapes import make_objects
+    from phygrasp.features.vision import pretrain_vision
+    from phygrasp.language.llm import bundled_model_path
+    from phygrasp.network.data import BridgeData
+    from phygrasp.network.synthetic import make_tables
+    from phygrasp.network.train import train_bridge
+
+    torch.set_num_threads(2)
+    root = tmp_path_factory.mktemp("results")
+    clouds, labels = make_objects(2, seed=0, n_points=512, test_fraction=0.0)
+    pretrain_vision(clouds, labels, VISION, 0, root / "features" / "vision_model")
+    d_language = 576  # SmolLM2-135M hidden size
+    t = make_tables(n_objects=6, configs=2, n_points=256, d_global=16 * 16, d_language=d_language, d_local=16)
+    data = BridgeData.from_tables(t["vision"], t["language"], t["grasps"], t["splits"], t["clouds"], neutral_feature=t["neutral"])
+    net_cfg = {"epochs": 1, "batch_size": 8, "hidden": 32, "code": 16, "fused": 16, "local_width": 16, "embedding": 8}
+    train_bridge("full", data, net_cfg, 0, root / "models" / "full", device="cpu")
+    (root / "features" / "language").mkdir(parents=True)
+    write_language_features(root / "features" / "language" / "neutral.parquet", [NEUTRAL_SENTENCE],
+                            np.zeros((1, d_language), np.float32), bundled_model_path().name, LAYER)
+    return root
+
+
+@pytest.fixture(scope="module")
+def run(results, tmp_path_factory):
+    config = validate({
+        "grasps": {"n_points": 512, "n_samples": 150, "min_positives": 1},
+        "evaluation": {"top_k": TOP_K, "contact_graspnet": {"max_points": 2048, "image_width": 160, "image_height": 120}},
+        "features": {"vision": VISION},
+        "network": {"device": "cpu"},
+    })
+    params = scenario_run.scenario_params(config)
+    out = tmp_path_factory.mktemp("scen")
+    return scenario_run.run_scenarios(out / "work", results, params, seed=0, n_variants=1, table_stem=out / "tables" / "table4_sim")
+
+
+def test_every_method_is_simulated_on_every_scenario(run):
+    labels = run["labels"]
+    assert sorted(labels.values()) == sorted((o, c) for o in SCENARIO_COLUMNS for c in scenarios.CONDITIONS)
+    assert run["counts"]["instances"] == 6
+    for method in scenario_run.METHODS:
+        trials = run["trials"][method].to_pandas()
+        assert set(trials.method) == {method}
+        assert {labels[i][0] for i in trials.instance_id} == set(SCENARIO_COLUMNS), method  # every scenario object
+        per = trials.groupby("instance_id")["rank"].agg(list)
+        assert all(r == list(range(len(r))) and len(r) <= TOP_K for r in per), method  # top-k, best first
+        assert all(len(f) == 2 for f in trials.max_force_per_part)  # every scenario object has two parts
+
+
+def test_phygrasp_is_judged_on_every_instance_with_its_sentence(run):
+    trials = run["trials"]["phygrasp"].to_pandas()
+    assert sorted(trials.instance_id.unique()) == sorted(run["labels"])  # one prediction per (object, sentence)
+    assert run["counts"]["phygrasp_pairs"] >= 6 * TOP_K
+
+
+def test_table_counts_match_the_trials(run):
+    csv = pd.read_csv(run["table"][0])
+    ours = csv[csv.source == "ours"]
+    assert len(ours) == 2 * len(scenario_run.METHODS) and (csv.source == "paper").any()
+    labels = run["labels"]
+    for method in scenario_run.METHODS:
+        row_name = scenario_run.tables.NAMES[method]
+        for condition in scenarios.CONDITIONS:
+            row = ours[(ours.method == row_name) & (ours.scenario == condition)].iloc[0]
+            ids = sorted(i for i, (_, c) in labels.items() if c == condition)
+            hit = instance_success(run["trials"][method], ids, TOP_K)
+            assert row["overall_n"] == 3 and row["overall_k"] == hit.sum()
+            assert row["overall_rate"] == pytest.approx(100.0 * hit.mean())
+            assert row["overall_lo"] <= row["overall_rate"] <= row["overall_hi"]
+            for col in SCENARIO_COLUMNS:
+                assert row[f"{col}_n"] == 1
+    md = run["table"][1].read_text()
+    assert "Analytical (upper bound)" in md and "Contact-GraspNet (ACRONYM weights)" in md and "1 variants" in md
+
+
+def test_analytical_upper_bound_mostly_holds(run):
+    """The labeller's positives are force-feasible for the instance's real materials: most of the
+    six scenario instances hold in the simulator (a model mismatch would sink this)."""
+    trials = run["trials"]["analytical"]
+    hit = instance_success(trials, sorted(run["labels"]), TOP_K)
+    assert hit.sum() >= 4, trials.to_pandas()[["instance_id", "rank", "success", "reason"]]
