@@ -1,0 +1,32 @@
+# Paper scale (PhyGrasp §III: 193,856 instances of 28,599 objects), as an override of ./config.yaml:
+#
+#   snakemake --configfile configs/paper-scale.yaml [--workflow-profile workflow/profiles/slurm]
+#
+# Objects come from the embedded generator. With real PartNet on disk, add
+#   --config objects='{source: partnet, partnet_root: /path/to/data_v0}'
+# (per_category is then an upper bound; PartNet's own categories and counts decide the total).
+#
+# Per-shard sizes stay close to the default config's (306 objects / 4 shards): 256 shards of
+# ~112 objects and ~1,118 instances each, so the Slurm profile's per-rule resources hold at both
+# scales, and the DAG grows with shards (about 20 jobs per shard), not with objects.
+shards: 256
+
+objects:
+  source: synthetic
+  per_category: 1683       # ceil(28,599 / 17 categories) -> 28,611 objects
+
+materials:
+  # 28,611 x 10 = 286,110 sampled instances. On the default config 68.2% of sampled instances get
+  # labels (835 of 1,224 on shards 0 and 3; the rest are too_few_positives rejects), so
+  # ~195,000 labelled instances result, the paper's 193,856 within 1%. (7 configs would give
+  # 200,277 sampled but only ~137,000 labelled.)
+  configs_per_object: 10
+
+language:
+  split:
+    by: instance           # as the paper
+    train: 0.8968306       # 173,856 / 193,856
+    val: 0.0515847         #  10,000 / 193,856
+    test: 0.0515847        #  10,000 / 193,856
+  hard_set:
+    fraction: 0.037        # 370 of the 10,000 test instances

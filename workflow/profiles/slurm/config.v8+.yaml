@@ -1,0 +1,146 @@
+# Slurm workflow profile for the official executor plugin (snakemake-executor-plugin-slurm 2.8.0):
+#
+#   pip install snakemake-executor-plugin-slurm==2.8.0
+#   snakemake --workflow-profile workflow/profiles/slurm [--configfile configs/paper-scale.yaml]
+#
+# Every key is a snakemake command-line option; only `executor: slurm` needs the plugin (the
+# resources below are plain Snakemake resources that the plugin maps to sbatch: mem_mb -> --mem,
+# runtime (minutes) -> --time, cpus_per_task -> --cpus-per-task, slurm_partition -> -p,
+# slurm_account -> -A, gres -> --gres). Set your site's account / partition with e.g.
+#   --default-resources slurm_account=abc slurm_partition=cpu   (replaces default-resources below:
+#   repeat mem_mb/runtime/cpus_per_task there) or edit this file's default-resources.
+# For a GPU on train_bridge and pretrain_vision use workflow/profiles/slurm-gpu instead (same
+# file plus `gres: gpu:1` on those two rules; network.device: auto picks CUDA when present).
+#
+# Sizes: the per-shard rules are sized for <= ~1,200 instances (~110 objects) per shard, which
+# holds for the default config (306 objects / 4 shards) and configs/paper-scale.yaml
+# (28,611 objects / 256 shards). Measured on the default config (shared 2-core machine):
+# label_grasps 77-85 s per shard of ~610 instances, read_objects 1-3 s, sample_clouds ~4 s.
+# Runtimes carry a ~10x margin. The all-shard rules (pretrain_vision, train_bridge,
+# predict_grasps, probe_features) load every shard's features: at paper scale the local vision
+# features alone are 28,611 x 2048 x 64 float16 = 7.5 GB, hence their memory.
+executor: slurm
+jobs: 256                  # jobs queued at once
+latency-wait: 60           # s, for shared file systems
+retries: 1
+rerun-incomplete: true
+printshellcmds: true
+
+default-resources:
+  mem_mb: 4096
+  runtime: 60
+  cpus_per_task: 1
+
+set-resources:
+  generate_objects:        # one job writes every synthetic object (paper scale: 28,611)
+    mem_mb: 4096
+    runtime: 240
+    cpus_per_task: 1
+  read_objects:
+    mem_mb: 4096
+    runtime: 30
+    cpus_per_task: 1
+  merge_objects:
+    mem_mb: 2048
+    runtime: 15
+    cpus_per_task: 1
+  sample_materials:
+    mem_mb: 2048
+    runtime: 15
+    cpus_per_task: 1
+  plot_dataset_stats:
+    mem_mb: 4096
+    runtime: 30
+    cpus_per_task: 1
+  sample_clouds:
+    mem_mb: 4096
+    runtime: 30
+    cpus_per_task: 1
+  label_grasps:            # ~0.13 s per instance on one core
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  plot_affordance_maps:
+    mem_mb: 2048
+    runtime: 15
+    cpus_per_task: 1
+  summarise_instances:     # rules backend; the local LLM backend needs ~4 GB and hours per shard
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  split_instances:
+    mem_mb: 4096
+    runtime: 30
+    cpus_per_task: 1
+  judge_hard_set:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  pretrain_vision:
+    mem_mb: 16384
+    runtime: 1440
+    cpus_per_task: 2
+  extract_vision:
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 2
+  extract_language:        # SmolLM2-135M in fp32
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  encode_neutral_sentence:
+    mem_mb: 4096
+    runtime: 30
+    cpus_per_task: 1
+  probe_features:
+    mem_mb: 16384
+    runtime: 120
+    cpus_per_task: 1
+  train_bridge:            # every shard's features in memory; CPU: 20 epochs over ~174k instances
+    mem_mb: 32768
+    runtime: 2880
+    cpus_per_task: 1
+  predict_grasps:
+    mem_mb: 32768
+    runtime: 240
+    cpus_per_task: 1
+  rank_analytical:
+    mem_mb: 2048
+    runtime: 30
+    cpus_per_task: 1
+  rank_physics_blind:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  rank_contact_graspnet:   # ~25 s per object, evaluation.contact_graspnet.max_objects in all
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  build_tsdf:              # VGN baseline: PyBullet depth renders fused into TSDFs
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  train_vgn:               # ~14 s per epoch per 300 objects on 2 cores; paper scale ~1,300 s
+    mem_mb: 16384
+    runtime: 720
+    cpus_per_task: 2
+  predict_vgn:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  simulate_grasps:         # PyBullet, ~20 trials/s plus one cold convex decomposition per object
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  merge_trials:
+    mem_mb: 2048
+    runtime: 15
+    cpus_per_task: 1
+  make_success_tables:
+    mem_mb: 2048
+    runtime: 15
+    cpus_per_task: 1
+  score_affordance_maps:
+    mem_mb: 8192
+    runtime: 60
+    cpus_per_task: 1
