@@ -1,8 +1,11 @@
-"""Table IV-sim end to end on one variant per scenario object, with tiny trained models."""
+"""Table IV-sim end to end on one variant per scenario object, with tiny trained models, run
+through the workflow's job script (evaluate_scenarios.py) as Snakemake would."""
 
 from __future__ import annotations
 
+import runpy
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -12,6 +15,7 @@ from phygrasp.config import validate
 from phygrasp.evaluation import scenario_run, scenarios
 from phygrasp.evaluation.tables import SCENARIO_COLUMNS, instance_success
 
+REPO = Path(__file__).resolve().parents[1]
 LAYER = 5  # recorded in the language features' metadata: the stage must use it
 VISION = {"epochs": 1, "seg_width": 16, "cls_width": 16, "points_per_pass": 256, "batch_size": 8, "threads": 2}
 TOP_K = 3
@@ -46,17 +50,47 @@ def results(tmp_path_factory) -> Path:
     return root
 
 
+class Named(SimpleNamespace):
+    """Enough of a Snakemake Namedlist for the job script."""
+
+    def items(self):
+        return vars(self).items()
+
+
 @pytest.fixture(scope="module")
 def run(results, tmp_path_factory):
+    """Run the job script on the fixture's results; the library's return value, the job's outputs."""
     config = validate({
         "grasps": {"n_points": 512, "n_samples": 150, "min_positives": 1},
         "evaluation": {"top_k": TOP_K, "contact_graspnet": {"max_points": 2048, "image_width": 160, "image_height": 120}},
         "features": {"vision": VISION},
         "network": {"device": "cpu"},
     })
-    params = scenario_run.scenario_params(config)
     out = tmp_path_factory.mktemp("scen")
-    return scenario_run.run_scenarios(out / "work", results, params, seed=0, n_variants=1, table_stem=out / "tables" / "table4_sim")
+    (out / "sim").mkdir()  # Snakemake creates the outputs' folders
+    smk = SimpleNamespace(
+        input=Named(model=str(results / "models" / "full"), vision=str(results / "features" / "vision_model"),
+                    neutral=str(results / "features" / "language" / "neutral.parquet")),
+        output=Named(table=[str(out / "tables" / f"table4_sim.{e}") for e in ("csv", "md", "tex")],
+                     trials=str(out / "sim" / "trials.parquet")),
+        params=Named(**scenario_run.scenario_params(config), seed=0, n_variants=1, work_dir=str(out / "work")),
+        wildcards=Named(), log=[str(out / "evaluate_scenarios.log")])
+    returned = []
+    with pytest.MonkeyPatch.context() as mp:
+        library = scenario_run.run_scenarios
+        mp.setattr(scenario_run, "run_scenarios", lambda *a, **k: returned.append(library(*a, **k)) or returned[-1])
+        runpy.run_path(str(REPO / "workflow" / "scripts" / "evaluate_scenarios.py"), init_globals={"snakemake": smk})
+    return {**returned[0], "smk": smk}
+
+
+def test_job_writes_every_methods_trials_and_the_table(run):
+    from phygrasp.schemas import SIM_TRIALS, read_table
+
+    trials = read_table(run["smk"].output.trials, SIM_TRIALS)
+    assert sorted(set(trials.column("method").to_pylist())) == sorted(scenario_run.METHODS)
+    assert trials.num_rows == sum(t.num_rows for t in run["trials"].values())
+    assert [str(p) for p in run["table"]] == run["smk"].output.table and all(Path(p).is_file() for p in run["table"])
+    assert "done evaluate_scenarios" in Path(run["smk"].log[0]).read_text()
 
 
 def test_every_method_is_simulated_on_every_scenario(run):

@@ -33,10 +33,12 @@ log = logging.getLogger(__name__)
 
 METHODS = ("analytical", "physics_blind", "contact_graspnet", "phygrasp")  # table row order
 VARIANT = "full"  # the bridge network evaluated (results/models/full)
+PARAM_KEYS = ("gripper", "force_base", "n_points", "label", "simulation", "contact_graspnet", "top_k", "inference",
+              "features", "device")  # the ``params`` of run_scenarios (and of the rule)
 
 
 def scenario_params(config: dict) -> dict:
-    """The stage's parameters from a validated whole config (the rule passes the same keys)."""
+    """The stage's ``PARAM_KEYS`` from a validated whole config (the rule passes the same ones)."""
     grasps = config["grasps"]
     return {
         "gripper": config["gripper"],

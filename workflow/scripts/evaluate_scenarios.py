@@ -1,0 +1,23 @@
+from pathlib import Path
+
+import pyarrow as pa
+
+from phygrasp.evaluation.scenario_run import METHODS, PARAM_KEYS, run_scenarios
+from phygrasp.evaluation.tables import NAMES
+from phygrasp.schemas import SIM_TRIALS, write_table
+from phygrasp.tracking import log_parent_artifacts
+from phygrasp.workflow import job
+
+smk = snakemake  # noqa: F821
+with job(smk, "evaluate_scenarios") as run:
+    p = smk.params
+    out = run_scenarios(Path(p.work_dir), Path(smk.input.model).parents[1], {k: getattr(p, k) for k in PARAM_KEYS},
+                        p.seed, p.n_variants, Path(smk.output.table[0]).with_suffix(""))
+    write_table(pa.concat_tables([out["trials"][m] for m in METHODS]), smk.output.trials, SIM_TRIALS)
+    for path in out["table"]:
+        run.log_artifact(path)
+    log_parent_artifacts(out["table"])
+    run.log_metrics(out["counts"])
+    key = {name: m for m, name in NAMES.items()}
+    rows = out["table_rows"]
+    run.log_metrics({f"{key[m]}.{c}.overall_rate": r for m, c, r in zip(rows.method, rows.scenario, rows.overall_rate)})
