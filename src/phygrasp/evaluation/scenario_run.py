@@ -20,6 +20,7 @@ An instance a method gives no pair for (e.g. the labeller rejects it) counts as 
 from __future__ import annotations
 
 import logging
+import time
 from pathlib import Path
 
 import numpy as np
@@ -100,9 +101,16 @@ def run_scenarios(work_dir: Path, results_dir: Path, params: dict, seed: int, n_
 
     ``params``: ``scenario_params`` keys. Returns ``trials`` (method -> SIM_TRIALS), ``labels``
     (instance_id -> (banana | hammer | bottle, normal | challenging)), ``table`` (the written
-    paths) and ``counts`` (instances, pairs per method, rejects, Contact-GraspNet failures)."""
+    paths) and ``counts`` (instances, pairs per method, rejects, Contact-GraspNet failures, seconds per phase)."""
     from phygrasp.grasps import label_instances, sample_clouds
     from phygrasp.objects.catalog import build_objects
+
+    seconds: dict[str, float] = {}
+    clock = [time.perf_counter()]
+
+    def lap(phase: str) -> None:
+        now = time.perf_counter()
+        seconds[f"seconds_{phase}"], clock[0] = now - clock[0], now
 
     work_dir = Path(work_dir)
     objects_dir = work_dir / "objects"
@@ -111,14 +119,19 @@ def run_scenarios(work_dir: Path, results_dir: Path, params: dict, seed: int, n_
     objects, obj_rejects = build_objects(work_dir / "raw", ids, objects_dir, "meshes", {}, 1.0, "synthetic")
     instances, texts = scenarios.scenario_instances(objects, params["force_base"])
     labels = scenarios.scenario_labels(instances)
+    lap("objects")
     log.info("%d scenario objects (%d rejected), %d instances", objects.num_rows, obj_rejects.num_rows, instances.num_rows)
 
     gripper = Gripper.from_config(params["gripper"])
     clouds = sample_clouds(objects, objects_dir, params["n_points"], seed)
     grasps, label_rejects, _ = label_instances(instances, objects, objects_dir, clouds, gripper, params["label"], seed)
+    lap("analytical")
     blind, blind_rejects, _ = methods.physics_blind(instances, objects, objects_dir, clouds, gripper, params["label"], seed)
+    lap("physics_blind")
     cgn, cgn_info = methods.contact_graspnet(instances, objects, objects_dir, gripper, seed, params["contact_graspnet"])
+    lap("contact_graspnet")
     predictions = phygrasp_predictions(instances, texts, clouds, results_dir, params, seed)
+    lap("phygrasp")
     pairs = {"analytical": methods.analytical(grasps, seed), "physics_blind": blind, "contact_graspnet": cgn,
              "phygrasp": methods.from_predictions(predictions)}
 
@@ -128,6 +141,7 @@ def run_scenarios(work_dir: Path, results_dir: Path, params: dict, seed: int, n_
                                           params["simulation"], work_dir / "hulls", params["top_k"])
         log.info("%s: %d pairs, %d trials, %d successes", method, pairs[method].num_rows, trials[method].num_rows,
                  int(np.sum(trials[method].column("success").to_numpy())))
+    lap("simulate")
     ours = tables.scenario_table(trials, labels, list(METHODS), params["top_k"])
     written = tables.write_table(ours, tables.paper_scenario_table(), table_stem,
                                  f"Table IV-sim: the paper's real-world scenarios in simulation (top-{params['top_k']}, "
@@ -135,5 +149,6 @@ def run_scenarios(work_dir: Path, results_dir: Path, params: dict, seed: int, n_
     counts = {"objects": objects.num_rows, "object_rejects": obj_rejects.num_rows, "instances": instances.num_rows,
               "analytical_rejects": label_rejects.num_rows, "physics_blind_rejects": blind_rejects.num_rows,
               "contact_graspnet_failed_objects": sum("error" in v for v in cgn_info.values()),
-              **{f"{m}_pairs": pairs[m].num_rows for m in METHODS}}
+              **{f"{m}_pairs": pairs[m].num_rows for m in METHODS}, **seconds}
+    log.info("seconds per phase: %s", {k: round(v, 1) for k, v in seconds.items()})
     return {"trials": trials, "labels": labels, "table": written, "counts": counts, "table_rows": ours}
