@@ -74,7 +74,7 @@ simulation:                # PyBullet trials (VGN-like protocol: close, lift 0.1
   max_slip: 0.01           # m relative to the palm
 
 evaluation:
-  baselines: [analytical, physics_blind, contact_graspnet]
+  baselines: [analytical, physics_blind, contact_graspnet, vgn]
   top_k: 5
   contact_graspnet:
     max_objects: 20        # Contact-GraspNet costs ~25 s per object on a CPU: a seeded subset of test objects

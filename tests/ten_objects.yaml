@@ -17,3 +17,8 @@ evaluation:
   contact_graspnet:
     max_objects: 1
     max_points: 4096
+  scenarios:
+    n_variants: 1
+vgn:
+  train:
+    epochs: 2

@@ -59,3 +59,12 @@ def test_grasps_schema_defaults_are_the_labeller_defaults():
 
     schema = {k: v for k, v in config.validate({})["grasps"].items() if k not in ("n_points", "n_figures")}
     assert schema == {k: v for k, v in DEFAULT_PARAMS.items() if k != "gravity"}
+
+
+def test_vgn_schema_defaults_are_the_library_defaults():
+    from phygrasp.vgn import predict, train, tsdf
+
+    schema = config.validate({})["vgn"]
+    assert schema["tsdf"] == tsdf.DEFAULTS
+    assert schema["predict"] == predict.DEFAULTS
+    assert schema["train"] == {k: v for k, v in train.DEFAULTS.items() if k != "max_width"}  # from gripper

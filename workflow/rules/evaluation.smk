@@ -22,6 +22,8 @@ rule rank_analytical:
         seed=config["seed"],
     log:
         "results/logs/evaluation/rank_analytical-{shard}.log",
+    benchmark:
+        "results/benchmarks/evaluation/rank_analytical-{shard}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -44,6 +46,8 @@ rule rank_physics_blind:
         seed=config["seed"],
     log:
         "results/logs/evaluation/rank_physics_blind-{shard}.log",
+    benchmark:
+        "results/benchmarks/evaluation/rank_physics_blind-{shard}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -65,10 +69,78 @@ rule rank_contact_graspnet:
         seed=config["seed"],
     log:
         "results/logs/evaluation/rank_contact_graspnet-{shard}.log",
+    benchmark:
+        "results/benchmarks/evaluation/rank_contact_graspnet-{shard}.tsv",
     conda:
         "../envs/torch.yaml"
     script:
         "../scripts/rank_contact_graspnet.py"
+
+
+rule build_tsdf:
+    input:
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+    output:
+        tsdf="results/vgn/tsdf/shard-{shard}.parquet",
+        rejects="results/vgn/tsdf/rejects-{shard}.parquet",
+    params:
+        tsdf=config["vgn"]["tsdf"],
+    log:
+        "results/logs/evaluation/build_tsdf-{shard}.log",
+    benchmark:
+        "results/benchmarks/evaluation/build_tsdf-{shard}.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/build_tsdf.py"
+
+
+rule train_vgn:
+    input:
+        tsdf=shard_paths("results/vgn/tsdf/shard-{shard}.parquet"),
+        grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        directory("results/vgn/model"),
+    params:
+        train=config["vgn"]["train"] | {"max_width": config["gripper"]["max_width"]},
+        seed=config["seed"],
+    threads: 2
+    log:
+        "results/logs/evaluation/train_vgn.log",
+    benchmark:
+        "results/benchmarks/evaluation/train_vgn.tsv",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/train_vgn.py"
+
+
+rule predict_vgn:
+    input:
+        model="results/vgn/model",
+        tsdf="results/vgn/tsdf/shard-{shard}.parquet",
+        instances="results/instances/shard-{shard}.parquet",
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+        clouds="results/clouds/shard-{shard}.parquet",
+        splits="results/splits/splits.parquet",
+    output:
+        pairs="results/methods/vgn/shard-{shard}.parquet",
+        maps="results/methods/vgn/affordance-{shard}.parquet",
+    params:
+        predict=config["vgn"]["predict"],
+        gripper=config["gripper"],
+        seed=config["seed"],
+    log:
+        "results/logs/evaluation/predict_vgn-{shard}.log",
+    benchmark:
+        "results/benchmarks/evaluation/predict_vgn-{shard}.tsv",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/predict_vgn.py"
 
 
 rule simulate_grasps:
@@ -88,6 +160,8 @@ rule simulate_grasps:
         hull_cache="results/sim/hulls",
     log:
         "results/logs/evaluation/simulate_grasps-{method}-{shard}.log",
+    benchmark:
+        "results/benchmarks/evaluation/simulate_grasps-{method}-{shard}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -101,6 +175,8 @@ rule merge_trials:
         "results/sim/{method}/trials.parquet",
     log:
         "results/logs/evaluation/merge_trials-{method}.log",
+    benchmark:
+        "results/benchmarks/evaluation/merge_trials-{method}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -116,10 +192,12 @@ rule make_success_tables:
         report(multiext("results/tables/table3", ".csv", ".md", ".tex"), caption="../report/table3.rst", category="Tables"),
     params:
         methods=METHODS,
-        main=[m for m in ["analytical", "physics_blind", "contact_graspnet", "phygrasp"] if m in METHODS],
+        main=[m for m in ["analytical", "physics_blind", "contact_graspnet", "vgn", "phygrasp"] if m in METHODS],
         ablations=[m for m in ["phygrasp_no_local", "phygrasp_no_global", "phygrasp_no_language", "phygrasp"] if m in METHODS],
     log:
         "results/logs/evaluation/make_success_tables.log",
+    benchmark:
+        "results/benchmarks/evaluation/make_success_tables.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -130,6 +208,7 @@ rule score_affordance_maps:
     input:
         predicted=expand("results/predictions/{variant}/affordance.parquet", variant=NET["variants"]),
         blind=shard_paths("results/methods/physics_blind/affordance-{shard}.parquet") if "physics_blind" in METHODS else [],
+        vgn=shard_paths("results/methods/vgn/affordance-{shard}.parquet") if "vgn" in METHODS else [],
         grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
         splits="results/splits/splits.parquet",
     output:
@@ -139,10 +218,44 @@ rule score_affordance_maps:
         methods=list(PHYGRASP),
     log:
         "results/logs/evaluation/score_affordance_maps.log",
+    benchmark:
+        "results/benchmarks/evaluation/score_affordance_maps.tsv",
     conda:
         "../envs/core.yaml"
     script:
         "../scripts/score_affordance_maps.py"
 
 
-ALL_TARGETS += rules.make_success_tables.output + rules.score_affordance_maps.output
+rule evaluate_scenarios:
+    input:
+        model="results/models/full",
+        vision=VISION_MODEL,
+        neutral="results/features/language/neutral.parquet",
+    output:
+        table=report(multiext("results/tables/table4_sim", ".csv", ".md", ".tex"), caption="../report/table4_sim.rst", category="Tables"),
+        trials="results/sim/scenarios/trials.parquet",
+    params:
+        gripper=config["gripper"],
+        force_base=config["materials"]["fragility_force_base"],
+        n_points=GRASP["n_points"],
+        label=LABEL_PARAMS,
+        simulation=SIM_PARAMS,
+        contact_graspnet=CGN,
+        top_k=EVAL["top_k"],
+        inference=config["inference"],
+        features=config["features"],
+        device=NET["device"],
+        seed=config["seed"],
+        n_variants=EVAL["scenarios"]["n_variants"],
+        work_dir="results/sim/scenarios/work",
+    log:
+        "results/logs/evaluation/evaluate_scenarios.log",
+    benchmark:
+        "results/benchmarks/evaluation/evaluate_scenarios.tsv",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/evaluate_scenarios.py"
+
+
+ALL_TARGETS += rules.make_success_tables.output + rules.score_affordance_maps.output + rules.evaluate_scenarios.output

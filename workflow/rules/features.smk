@@ -18,6 +18,8 @@ rule pretrain_vision:
     threads: 2
     log:
         "results/logs/features/pretrain_vision.log",
+    benchmark:
+        "results/benchmarks/features/pretrain_vision.tsv",
     conda:
         "../envs/torch.yaml"
     script:
@@ -36,6 +38,8 @@ rule extract_vision:
     threads: 2
     log:
         "results/logs/features/extract_vision-{shard}.log",
+    benchmark:
+        "results/benchmarks/features/extract_vision-{shard}.tsv",
     conda:
         "../envs/torch.yaml"
     script:
@@ -51,6 +55,8 @@ rule extract_language:
         language=FEAT["language"],
     log:
         "results/logs/features/extract_language-{shard}.log",
+    benchmark:
+        "results/benchmarks/features/extract_language-{shard}.tsv",
     conda:
         "../envs/torch.yaml"
     script:
@@ -64,6 +70,8 @@ rule encode_neutral_sentence:
         language=FEAT["language"],
     log:
         "results/logs/features/encode_neutral_sentence.log",
+    benchmark:
+        "results/benchmarks/features/encode_neutral_sentence.tsv",
     conda:
         "../envs/torch.yaml"
     script:
@@ -83,6 +91,8 @@ rule probe_features:
         seed=config["seed"],
     log:
         "results/logs/features/probe_features.log",
+    benchmark:
+        "results/benchmarks/features/probe_features.tsv",
     conda:
         "../envs/torch.yaml"
     script:

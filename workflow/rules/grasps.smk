@@ -15,6 +15,8 @@ rule sample_clouds:
         seed=config["seed"],
     log:
         "results/logs/grasps/sample_clouds-{shard}.log",
+    benchmark:
+        "results/benchmarks/grasps/sample_clouds-{shard}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -36,6 +38,8 @@ rule label_grasps:
         seed=config["seed"],
     log:
         "results/logs/grasps/label_grasps-{shard}.log",
+    benchmark:
+        "results/benchmarks/grasps/label_grasps-{shard}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -53,6 +57,8 @@ rule plot_affordance_maps:
         n_figures=GRASP["n_figures"],
     log:
         "results/logs/grasps/plot_affordance_maps.log",
+    benchmark:
+        "results/benchmarks/grasps/plot_affordance_maps.tsv",
     conda:
         "../envs/core.yaml"
     script:

@@ -16,6 +16,8 @@ rule summarise_instances:
         seed=config["seed"],
     log:
         "results/logs/language/summarise_instances-{shard}.log",
+    benchmark:
+        "results/benchmarks/language/summarise_instances-{shard}.tsv",
     conda:
         "../envs/language.yaml"
     script:
@@ -33,6 +35,8 @@ rule split_instances:
         seed=config["seed"],
     log:
         "results/logs/language/split_instances.log",
+    benchmark:
+        "results/benchmarks/language/split_instances.tsv",
     conda:
         "../envs/language.yaml"
     script:
@@ -52,6 +56,8 @@ rule judge_hard_set:
         seed=config["seed"],
     log:
         "results/logs/language/judge_hard_set.log",
+    benchmark:
+        "results/benchmarks/language/judge_hard_set.tsv",
     conda:
         "../envs/language.yaml"
     script:

@@ -18,6 +18,8 @@ rule sample_materials:
         seed=config["seed"],
     log:
         "results/logs/materials/sample_materials-{shard}.log",
+    benchmark:
+        "results/benchmarks/materials/sample_materials-{shard}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -31,6 +33,8 @@ rule plot_dataset_stats:
         report("results/figures/dataset_stats.png", caption="../report/dataset_stats.rst", category="Dataset"),
     log:
         "results/logs/materials/plot_dataset_stats.log",
+    benchmark:
+        "results/benchmarks/materials/plot_dataset_stats.tsv",
     conda:
         "../envs/core.yaml"
     script:

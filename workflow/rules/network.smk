@@ -27,6 +27,8 @@ rule train_bridge:
     threads: 1
     log:
         "results/logs/network/train_bridge-{variant}.log",
+    benchmark:
+        "results/benchmarks/network/train_bridge-{variant}.tsv",
     conda:
         "../envs/torch.yaml"
     script:
@@ -47,6 +49,8 @@ rule predict_grasps:
     threads: 1
     log:
         "results/logs/network/predict_grasps-{variant}.log",
+    benchmark:
+        "results/benchmarks/network/predict_grasps-{variant}.tsv",
     conda:
         "../envs/torch.yaml"
     script:

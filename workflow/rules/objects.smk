@@ -13,6 +13,8 @@ rule generate_objects:
         seed=config["seed"],
     log:
         "results/logs/objects/generate_objects.log",
+    benchmark:
+        "results/benchmarks/objects/generate_objects.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -36,6 +38,8 @@ rule read_objects:
         seed=config["seed"],
     log:
         "results/logs/objects/read_objects-{shard}.log",
+    benchmark:
+        "results/benchmarks/objects/read_objects-{shard}.tsv",
     conda:
         "../envs/core.yaml"
     script:
@@ -51,6 +55,8 @@ rule merge_objects:
         rejects="results/objects/rejects.parquet",
     log:
         "results/logs/objects/merge_objects.log",
+    benchmark:
+        "results/benchmarks/objects/merge_objects.tsv",
     conda:
         "../envs/core.yaml"
     script:

@@ -43,3 +43,5 @@ properties:
     $section: inference.schema.yaml
   evaluation:
     $section: evaluation.schema.yaml
+  vgn:
+    $section: vgn.schema.yaml

@@ -4,9 +4,9 @@ description: simulated evaluation of every method (Tables I-IV)
 properties:
   baselines:
     type: array
-    items: {enum: [analytical, physics_blind, contact_graspnet]}
+    items: {enum: [analytical, physics_blind, contact_graspnet, vgn]}
     uniqueItems: true
-    default: [analytical, physics_blind, contact_graspnet]
+    default: [analytical, physics_blind, contact_graspnet, vgn]
     description: baselines simulated beside PhyGrasp and its ablations (network.variants)
   top_k: {type: integer, minimum: 1, default: 5, description: pairs simulated per instance (top-1 and top-k success)}
   contact_graspnet:
@@ -24,3 +24,9 @@ properties:
       max_points: {type: integer, minimum: 256, default: 20000, description: network input points}
       gripper_depth: {type: number, exclusiveMinimum: 0, default: 0.1034, description: m, Panda grasp frame to fingertip line}
       max_grasps: {type: integer, minimum: 1, default: 50, description: ranked grasps kept per object}
+  scenarios:
+    type: object
+    additionalProperties: false
+    description: Table IV-sim, the paper's real-world scenarios re-created in simulation
+    properties:
+      n_variants: {type: integer, minimum: 1, default: 5, description: "generated variants per scenario object (banana, hammer, pill bottle), each in its normal and challenging condition"}

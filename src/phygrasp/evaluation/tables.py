@@ -23,6 +23,7 @@ NAMES = {
     "analytical": "Analytical (upper bound)",
     "physics_blind": "Physics-blind analytical",
     "contact_graspnet": "Contact-GraspNet (ACRONYM weights)",
+    "vgn": "VGN (retrained on our data)",
     "phygrasp": "PhyGrasp",
     "phygrasp_no_local": "w/o Local",
     "phygrasp_no_global": "w/o Global",

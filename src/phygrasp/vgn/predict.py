@@ -148,3 +148,28 @@ def affordance_rows(instance_ids: list[str], affordance: np.ndarray) -> pa.Table
     """PREDICTED_AFFORDANCE rows: the object's map for each of its instances."""
     return pa.Table.from_pydict({"instance_id": list(instance_ids), "affordance": [affordance.astype(np.float32)] * len(instance_ids)},
                                 schema=PREDICTED_AFFORDANCE)
+
+
+def predict_objects(model_dir, volumes: dict, objects: pa.Table, objects_dir, clouds: pa.Table, instances: pa.Table,
+                    gripper: Gripper, cfg: dict | None = None) -> tuple[pa.Table, pa.Table]:
+    """VGN's ranked pairs (RANKED_PAIRS) and affordance maps (PREDICTED_AFFORDANCE) for every
+    instance of ``instances``, one prediction per object (VGN sees shape only). Objects without a
+    TSDF or cloud get no rows (the tables count their instances as failures)."""
+    from phygrasp.grasps.labels import cloud_arrays
+    from phygrasp.objects import load_parts
+
+    rows = {r["object_id"]: r for r in objects.to_pylist()}
+    cloud_of = cloud_arrays(clouds)
+    by_object: dict[str, list[str]] = {}
+    for iid, oid in zip(instances.column("instance_id").to_pylist(), instances.column("object_id").to_pylist()):
+        by_object.setdefault(oid, []).append(iid)
+    pairs, maps = [], []
+    for oid in sorted(by_object):
+        if oid not in volumes or oid not in cloud_of:
+            continue
+        ids = sorted(by_object[oid])
+        ranked, affordance = predict_vgn(model_dir, volumes[oid], load_parts(objects_dir, rows[oid]), cloud_of[oid][0], ids, gripper, cfg)
+        pairs.append(ranked)
+        maps.append(affordance_rows(ids, affordance))
+    return (pa.concat_tables(pairs) if pairs else RANKED_PAIRS.empty_table(),
+            pa.concat_tables(maps) if maps else PREDICTED_AFFORDANCE.empty_table())

@@ -169,3 +169,18 @@ def read_tsdfs(table: pa.Table) -> dict[str, Volume]:
         tsdf = np.asarray(values[i].values.to_numpy(), np.float32).reshape(r, r, r)
         out[oid] = Volume(tsdf, origins[i], float(sizes[i]))
     return out
+
+
+def build_object_tsdfs(objects: pa.Table, objects_dir, cfg: dict | None = None) -> tuple[list[str], list[Volume], list[dict]]:
+    """TSDFs of every object of an OBJECTS table; an object that cannot be rendered becomes a
+    REJECTS row (stage ``vgn``) instead of stopping the job."""
+    from phygrasp.objects import load_parts
+
+    ids, volumes, rejects = [], [], []
+    for row in objects.to_pylist():
+        try:
+            volumes.append(Volume(*build_tsdf(load_parts(objects_dir, row), cfg)))
+            ids.append(row["object_id"])
+        except Exception as exc:  # one unrenderable object must not stop the shard
+            rejects.append({"id": row["object_id"], "stage": "vgn", "reason": "no_tsdf", "detail": f"{type(exc).__name__}: {exc}"})
+    return ids, volumes, rejects
