@@ -88,7 +88,7 @@ def test_dag_extracts_features_and_trains_every_variant(ci_run):
 
 
 def test_dag_simulates_every_method_and_writes_the_tables(ci_run):
-    methods = ["analytical", "physics_blind", "contact_graspnet", "phygrasp", "phygrasp_no_local",
+    methods = ["analytical", "physics_blind", "contact_graspnet", "vgn", "phygrasp", "phygrasp_no_local",
                "phygrasp_no_global", "phygrasp_no_language"]
     splits = pd.read_parquet(ci_run / "results/splits/splits.parquet")
     test_ids = set(splits[splits.split == "test"].instance_id)
@@ -98,11 +98,14 @@ def test_dag_simulates_every_method_and_writes_the_tables(ci_run):
         assert set(trials.reason) <= {"success", "slipped", "broke", "collision_on_approach", "too_wide", "too_narrow", "sim_error"}
     analytical = pd.read_parquet(ci_run / "results/sim/analytical/trials.parquet")
     assert set(analytical.instance_id) == test_ids  # every test instance has positives
-    for table in ("table1", "table2", "table3"):
+    for table in ("table1", "table2", "table3", "table4_sim"):
         for ext in ("csv", "md", "tex"):
             assert (ci_run / f"results/tables/{table}.{ext}").stat().st_size > 100
     table1 = pd.read_csv(ci_run / "results/tables/table1.csv")
-    assert {"Analytical (upper bound)", "Physics-blind analytical", "Contact-GraspNet (ACRONYM weights)", "PhyGrasp"} <= set(table1.method)
+    assert {"Analytical (upper bound)", "Physics-blind analytical", "Contact-GraspNet (ACRONYM weights)",
+            "VGN (retrained on our data)", "PhyGrasp"} <= set(table1.method)
+    scenarios = pd.read_parquet(ci_run / "results/sim/scenarios/trials.parquet")
+    assert {"analytical", "physics_blind", "contact_graspnet", "phygrasp"} <= set(scenarios.method)
 
 
 def test_rerun_after_success_does_nothing(ci_run):
@@ -139,5 +142,6 @@ def test_every_job_has_a_child_run_under_one_parent(ci_run):
             "sample_clouds", "label_grasps", "plot_affordance_maps", "summarise_instances", "split_instances",
             "judge_hard_set", "pretrain_vision", "extract_vision", "extract_language", "encode_neutral_sentence",
             "probe_features", "train_bridge", "predict_grasps", "rank_analytical", "rank_physics_blind",
-            "rank_contact_graspnet", "simulate_grasps", "merge_trials", "make_success_tables", "score_affordance_maps"} <= stages
+            "rank_contact_graspnet", "simulate_grasps", "merge_trials", "make_success_tables", "score_affordance_maps",
+            "build_tsdf", "train_vgn", "predict_vgn", "evaluate_scenarios"} <= stages
     assert all(r.info.status == "FINISHED" for r in children)
