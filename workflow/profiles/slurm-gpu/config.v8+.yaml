@@ -109,6 +109,10 @@ set-resources:
     mem_mb: 4096
     runtime: 60
     cpus_per_task: 1
+  evaluate_scenarios:      # Table IV-sim: 30 instances, ~10 min on one core (Contact-GraspNet dominates)
+    mem_mb: 8192
+    runtime: 120
+    cpus_per_task: 1
   train_vgn:               # ~14 s per epoch per 300 objects on 2 cores; paper scale ~1,300 s
     mem_mb: 16384
     runtime: 720
