@@ -36,6 +36,7 @@ import pyarrow as pa
 import torch
 import torch.nn.functional as F
 
+from phygrasp.determinism import DeterministicTorch
 from phygrasp.features._openpoints import AttrDict, openpoints_models
 from phygrasp.rng import rng_for
 
@@ -235,26 +236,6 @@ def seg_miou(pred: np.ndarray, gt: np.ndarray, categories: list[str], vocab: lis
     }
 
 
-class _Deterministic:
-    """Seeded, deterministic torch within a block; restores the global settings afterwards."""
-
-    def __init__(self, seed: int, threads: int):
-        self.seed, self.threads = seed, threads
-
-    def __enter__(self):
-        self.saved = (torch.are_deterministic_algorithms_enabled(), torch.get_num_threads(), torch.random.get_rng_state())
-        torch.use_deterministic_algorithms(True)
-        torch.set_num_threads(self.threads)
-        torch.manual_seed(self.seed)
-        return self
-
-    def __exit__(self, *exc):
-        det, threads, state = self.saved
-        torch.use_deterministic_algorithms(det)
-        torch.set_num_threads(threads)
-        torch.random.set_rng_state(state)
-
-
 def _train(model, kind: str, data: dict, targets: np.ndarray, cfg: dict, seed: int, log_metric, seg_mask: torch.Tensor | None) -> list[float]:
     """Train ``model`` (``kind`` 'seg' or 'cls') for ``cfg['epochs']``; returns the epoch losses."""
     opt = torch.optim.AdamW(model.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
@@ -354,7 +335,7 @@ def pretrain_vision(clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int
     def subset(idx):
         return {"ids": [ids[i] for i in idx], "xyz": xyz[idx], "normals": normals[idx]}
 
-    with _Deterministic(seed, cfg["threads"]):
+    with DeterministicTorch(seed, cfg["threads"]):
         seg = build_model(cfg["seg_model"], len(vocab))
         cls = build_model(cfg["cls_model"], len(categories))
         for kind, model, ckpt, targets in (("seg", seg, cfg["seg_checkpoint"], y_part), ("cls", cls, cfg["cls_checkpoint"], y_cat)):
@@ -439,7 +420,7 @@ def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, see
     ids, xyz, normals, _ = clouds_arrays(clouds)
     per_pass = int(meta["points_per_pass"])
     glob, local = [], np.empty((len(ids), xyz.shape[1], seg.decoder.out_channels), np.float16)
-    with _Deterministic(seed, cfg["threads"]):
+    with DeterministicTorch(seed, cfg["threads"]):
         step = max(1, cfg["extract_batch_size"] * per_pass // xyz.shape[1])
         for s in range(0, len(ids), step):
             subsets = [_subsets(xyz.shape[1], per_pass, rng_for(seed, "extract_vision", oid)) for oid in ids[s : s + step]]

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import copy
 
+from phygrasp.config import merge
+
 DEFAULTS: dict = {
     "summary": {
         "backend": "rules",  # rules | local | openai
@@ -52,16 +54,8 @@ DEFAULTS: dict = {
 }
 
 
-def _merge(base: dict, over: dict) -> dict:
-    for key, value in over.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
-            _merge(base[key], value)
-        else:
-            base[key] = value
-    return base
-
 
 def settings(cfg: dict | None) -> dict:
     """``cfg`` (the ``language`` section, possibly partial) over :data:`DEFAULTS`; a new dict."""
-    return _merge(copy.deepcopy(DEFAULTS), copy.deepcopy(cfg or {}))
+    return merge(copy.deepcopy(DEFAULTS), copy.deepcopy(cfg or {}))
 

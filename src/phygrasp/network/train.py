@@ -19,7 +19,6 @@ from __future__ import annotations
 import copy
 import logging
 import math
-import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from phygrasp.determinism import DeterministicTorch
 from phygrasp.metrics import affordance_metrics_batch
 from phygrasp.network.checkpoint import load_checkpoint, optimizer_tensors, restore_optimizer, save_checkpoint
 from phygrasp.network.data import BridgeData, DeviceInputs, sample_batch
@@ -66,28 +66,6 @@ def resolve_cfg(cfg: dict | None) -> dict:
     if unknown:
         raise ValueError(f"unknown network config keys {sorted(unknown)}")
     return {**DEFAULTS, **copy.deepcopy(cfg or {})}
-
-
-class _Deterministic:
-    """Seeded, deterministic torch inside the block; global settings restored afterwards."""
-
-    def __init__(self, seed: int, threads: int, device: torch.device):
-        self.seed, self.threads, self.device = seed, threads, device
-
-    def __enter__(self):
-        if self.device.type == "cuda":
-            os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
-        self.saved = (torch.are_deterministic_algorithms_enabled(), torch.get_num_threads(), torch.random.get_rng_state())
-        torch.use_deterministic_algorithms(True)
-        torch.set_num_threads(self.threads)
-        torch.manual_seed(self.seed)
-        return self
-
-    def __exit__(self, *exc):
-        det, threads, state = self.saved
-        torch.use_deterministic_algorithms(det)
-        torch.set_num_threads(threads)
-        torch.random.set_rng_state(state)
 
 
 def batch_losses(model: BridgeNet, inputs: DeviceInputs, data: BridgeData, batch: np.ndarray, rng: np.random.Generator, cfg: dict) -> tuple[list[torch.Tensor], torch.Tensor]:
@@ -172,7 +150,7 @@ def train_bridge(variant: str, data: BridgeData, cfg: dict | None, seed: int, ou
     arch = {k: int(cfg[k]) for k in ARCH_KEYS}
     identity = {"variant": variant, "seed": int(seed), "config": cfg, "data": data.fingerprint(), "dims": data.dims}
     steps_per_epoch = math.ceil(len(train_idx) / cfg["batch_size"])
-    with _Deterministic(seed, cfg["threads"], dev):
+    with DeterministicTorch(seed, cfg["threads"], dev):
         inputs = DeviceInputs(data, variant, dev)
         model = build_model(variant, data.dims, arch).to(dev)
         train_objects = torch.from_numpy(np.unique(data.instance_object[train_idx])).to(dev)
