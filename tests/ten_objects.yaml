@@ -1,5 +1,5 @@
 # CI subset: the whole DAG on ten objects (tests/test_workflow.py), sized to stay within minutes.
-shards: 2
+shards: 1          # one shard keeps job start-up overhead low; shard invariance has its own tests
 objects:
   categories: [banana, hammer, pill_bottle, mug, bottle, knife, scissors, wine_glass, pot, lamp]
   per_category: 1
