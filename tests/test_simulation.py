@@ -251,3 +251,26 @@ def test_pads_start_where_they_touch_the_labelled_contacts():
     np.testing.assert_allclose(frame @ c2 + mid, p2 + 0.01 * n2 / np.linalg.norm(n2), atol=1e-12)
     b1, b2 = pad_centres(p1, p2, None, None, 0.01, 0.003, frame)  # on the axis, backed off
     np.testing.assert_allclose([b1, b2], [[-0.0336155, 0, 0], [0.0336155, 0, 0]], atol=1e-6)
+
+
+def test_decompose_objects_fills_the_cache_once_for_every_later_trial(tmp_path, monkeypatch):
+    import trimesh
+
+    from conftest import write_partnet_object
+    from phygrasp.objects import load_parts
+    from phygrasp.objects.catalog import build_objects
+    from phygrasp.simulation import decomposition
+
+    body = trimesh.creation.box(extents=(0.04, 0.04, 0.1))
+    cap = trimesh.creation.cylinder(radius=0.01, height=0.02); cap.apply_translation((0, 0, 0.06))
+    tree = {"id": 0, "name": "bottle", "children": [{"id": 1, "name": "body", "objs": ["a"]}, {"id": 2, "name": "cap", "objs": ["b"]}]}
+    write_partnet_object(tmp_path / "data", "b1", "Bottle", tree, {"a": body, "b": cap}, {"unit": "m"})
+    objects, _ = build_objects(tmp_path / "data", ["b1"], tmp_path / "objects", "meshes", {}, 0.2, "synthetic")
+    calls = []
+    real = decomposition.decompose_part
+    monkeypatch.setattr(decomposition, "decompose_part", lambda mesh, opts: calls.append(1) or real(mesh, opts))
+    hulls = tmp_path / "hulls"
+    assert decomposition.decompose_objects(objects, tmp_path / "objects", hulls, {}) == {"objects": 1, "failed": 0}
+    assert len(calls) == 2  # one per part
+    files = decomposition.convex_parts(load_parts(tmp_path / "objects", objects.to_pylist()[0]), "b1", hulls, {})
+    assert len(calls) == 2 and all(f.exists() for f in files)  # the trial's lookup is a cache hit

@@ -143,5 +143,5 @@ def test_every_job_has_a_child_run_under_one_parent(ci_run):
             "judge_hard_set", "pretrain_vision", "extract_vision", "extract_language", "encode_neutral_sentence",
             "probe_features", "train_bridge", "predict_grasps", "rank_analytical", "rank_physics_blind",
             "rank_contact_graspnet", "simulate_grasps", "merge_trials", "make_success_tables", "score_affordance_maps",
-            "build_tsdf", "train_vgn", "predict_vgn", "evaluate_scenarios"} <= stages
+            "build_tsdf", "train_vgn", "predict_vgn", "evaluate_scenarios", "decompose_objects"} <= stages
     assert all(r.info.status == "FINISHED" for r in children)

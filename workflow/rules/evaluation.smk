@@ -143,12 +143,31 @@ rule predict_vgn:
         "../scripts/predict_vgn.py"
 
 
+rule decompose_objects:
+    input:
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+    output:
+        directory("results/sim/hulls/shard-{shard}"),
+    params:
+        simulation=SIM_PARAMS,
+    log:
+        "results/logs/evaluation/decompose_objects-{shard}.log",
+    benchmark:
+        "results/benchmarks/evaluation/decompose_objects-{shard}.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/decompose_objects.py"
+
+
 rule simulate_grasps:
     input:
         pairs=method_pairs,
         instances="results/instances/shard-{shard}.parquet",
         objects="results/objects/shard-{shard}.parquet",
         meshes="results/objects/meshes/shard-{shard}",
+        hulls="results/sim/hulls/shard-{shard}",
         splits="results/splits/splits.parquet",
     output:
         "results/sim/{method}/shard-{shard}.parquet",
@@ -157,7 +176,6 @@ rule simulate_grasps:
         simulation=SIM_PARAMS,
         gripper=config["gripper"],
         top_k=EVAL["top_k"],
-        hull_cache="results/sim/hulls",
     log:
         "results/logs/evaluation/simulate_grasps-{method}-{shard}.log",
     benchmark:

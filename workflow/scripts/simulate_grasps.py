@@ -16,7 +16,7 @@ with job(smk, "simulate_grasps") as run:
     instances = read_tables([smk.input.instances], INSTANCES, keep_ids=pairs.column("instance_id").unique())
     trials = methods.evaluate(pairs, smk.wildcards.method, instances, read_table(smk.input.objects, OBJECTS),
                               Path(smk.input.objects).parent, Gripper.from_config(p.gripper), p.simulation,
-                              Path(p.hull_cache), p.top_k)
+                              Path(smk.input.hulls), p.top_k)
     write_table(trials, smk.output[0], SIM_TRIALS)
     success = trials.column("success").to_pylist()
     run.log_metrics({"trials": len(success), "successes": sum(success)})

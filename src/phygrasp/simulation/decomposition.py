@@ -121,3 +121,20 @@ def convex_parts(parts: list[trimesh.Trimesh], object_id: str, cache_dir, cfg: d
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return files
+
+
+def decompose_objects(objects, objects_dir, cache_dir, cfg: dict) -> dict:
+    """Fill the hull cache for every object of an OBJECTS table, once, before any trial needs it
+    (so the per-method simulation jobs of a shard never decompose the same object twice). An
+    object that fails is logged and left to the trial, which records ``sim_error``."""
+    from phygrasp.objects import load_parts
+
+    done, failed = 0, 0
+    for row in objects.to_pylist():
+        try:
+            convex_parts(load_parts(objects_dir, row), row["object_id"], cache_dir, cfg)
+            done += 1
+        except Exception:  # one bad mesh must not stop the shard
+            log.exception("convex decomposition failed for %s", row["object_id"])
+            failed += 1
+    return {"objects": done, "failed": failed}

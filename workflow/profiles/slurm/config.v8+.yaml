@@ -120,6 +120,10 @@ set-resources:
     mem_mb: 4096
     runtime: 60
     cpus_per_task: 1
+  decompose_objects:       # coacd per part, ~1-10 s per object, once per shard
+    mem_mb: 4096
+    runtime: 240
+    cpus_per_task: 1
   evaluate_scenarios:      # Table IV-sim: 30 instances, ~10 min on one core (Contact-GraspNet dominates)
     mem_mb: 8192
     runtime: 120
