@@ -10,6 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 import pytest
+from trained_results import VISION, make_trained_results
 
 from phygrasp.config import validate
 from phygrasp.evaluation import scenario_run, scenarios
@@ -17,7 +18,6 @@ from phygrasp.evaluation.tables import SCENARIO_COLUMNS, instance_success
 
 REPO = Path(__file__).resolve().parents[1]
 LAYER = 5  # recorded in the language features' metadata: the stage must use it
-VISION = {"epochs": 1, "seg_width": 16, "cls_width": 16, "points_per_pass": 256, "batch_size": 8, "threads": 2}
 TOP_K = 3
 
 
@@ -25,29 +25,7 @@ TOP_K = 3
 def results(tmp_path_factory) -> Path:
     """A results folder with a 1-epoch PointNeXt pair, a 1-epoch full bridge network (synthetic
     data with the real feature sizes) and language-feature metadata naming the bundled LM."""
-    import torch
-
-    from phygrasp.features.language import NEUTRAL_SENTENCE, write_language_features
-    from phygrasp.features.toyshapes import make_objects
-    from phygrasp.features.vision import pretrain_vision
-    from phygrasp.language.llm import bundled_model_path
-    from phygrasp.network.data import BridgeData
-    from phygrasp.network.synthetic import make_tables
-    from phygrasp.network.train import train_bridge
-
-    torch.set_num_threads(2)
-    root = tmp_path_factory.mktemp("results")
-    clouds, labels = make_objects(2, seed=0, n_points=512, test_fraction=0.0)
-    pretrain_vision(clouds, labels, VISION, 0, root / "features" / "vision_model")
-    d_language = 576  # SmolLM2-135M hidden size
-    t = make_tables(n_objects=6, configs=2, n_points=256, d_global=16 * 16, d_language=d_language, d_local=16)
-    data = BridgeData.from_tables(t["vision"], t["language"], t["grasps"], t["splits"], t["clouds"], neutral_feature=t["neutral"])
-    net_cfg = {"epochs": 1, "batch_size": 8, "hidden": 32, "code": 16, "fused": 16, "local_width": 16, "embedding": 8}
-    train_bridge("full", data, net_cfg, 0, root / "models" / "full", device="cpu")
-    (root / "features" / "language").mkdir(parents=True)
-    write_language_features(root / "features" / "language" / "neutral.parquet", [NEUTRAL_SENTENCE],
-                            np.zeros((1, d_language), np.float32), bundled_model_path().name, LAYER)
-    return root
+    return make_trained_results(tmp_path_factory.mktemp("results"), LAYER)
 
 
 class Named(SimpleNamespace):
