@@ -39,6 +39,7 @@ grasps:                    # analytical labels, docs/force-model.md
   disturbance_tilt_deg: 10.0   # also resist gravity tilted by +-10 deg about x and y
   solver_max_iter: 100
   solver_time_limit_s: 30.0
+  pad_fit_tolerance: 0.0005    # m, pad overlap allowed away from its contact (else pad_collision)
   n_figures: 6
 
 language:

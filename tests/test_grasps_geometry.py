@@ -3,7 +3,7 @@ import pytest
 import trimesh
 
 from phygrasp.gripper import Gripper
-from phygrasp.grasps.candidates import CODE, PENDING, antipodal, sample_candidates, tangent_basis, trace_pairs
+from phygrasp.grasps.candidates import CODE, PENDING, antipodal, pads_fit, sample_candidates, tangent_basis, trace_pairs
 from phygrasp.grasps.geometry import PartUnion, group_last
 from phygrasp.rng import rng_for
 from test_grasps_helpers import HANDLE_RADIUS, HEAD_CENTER, HEAD_EXTENTS, box_parts, hammer_parts
@@ -138,3 +138,31 @@ def test_sampled_hammer_candidates_are_consistent():
     ok = c.code == PENDING
     strictly_inside_head = np.all(np.abs(c.p2[ok] - HEAD_CENTER) < HEAD_EXTENTS / 2 - 1e-6, axis=1)
     assert ok.sum() > 100 and not strictly_inside_head.any()
+
+
+def test_surface_distance_matches_exact_distance_to_a_box():
+    union = PartUnion(box_parts(np.array([0.1, 0.1, 0.1])))
+    points = np.random.default_rng(3).uniform(-0.1, 0.1, (200, 3))
+    outside = np.linalg.norm(np.maximum(np.abs(points) - 0.05, 0.0), axis=1)
+    inside = 0.05 - np.abs(points).max(axis=1)
+    exact = np.where(outside > 0, outside, inside)
+    # dense samples only ever overestimate, and by well under a millimetre at these distances
+    assert np.all(union.surface_distance(points) >= exact - 1e-12)
+    np.testing.assert_allclose(union.surface_distance(points), exact, atol=4e-4)
+
+
+def test_a_pad_does_not_fit_next_to_a_wall_of_a_concave_corner():
+    # an L: a floor slab and a wall standing on its left end; the pad radius is 1 cm
+    floor = trimesh.creation.box([0.1, 0.1, 0.02])
+    wall = trimesh.creation.box([0.02, 0.1, 0.1])
+    wall.apply_translation([-0.04, 0.0, 0.06])
+    union = PartUnion([floor, wall])
+    up, down = np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, -1.0]])
+    r = Gripper().contact_radius
+
+    def fits(x):  # a contact on the floor's top face x from the wall's face (at x = -0.03)
+        p1, p2 = np.array([[-0.03 + x, 0.0, 0.01]]), np.array([[-0.03 + x, 0.0, -0.01]])
+        return bool(pads_fit(union, p1, up, p2, down, r, 0.0005)[0])
+
+    assert fits(0.015) and fits(0.0105)
+    assert not fits(0.009) and not fits(0.005)

@@ -145,6 +145,7 @@ GRASP_REASONS = (
     "grazing",  # the farthest hit beyond p1 is tangential to the ray
     "bad_exit",  # the farthest hit beyond p1 is an entry (open or inverted mesh)
     "interior_contact",  # p1 lies inside another part's material
+    "pad_collision",  # a finger pad touching its contact overlaps the surface elsewhere (groove, thin rim)
 )
 idx2 = pa.list_(pa.int32(), 2)  # (i, j) cloud point indices of (p1, p2)
 part2 = pa.list_(pa.int16(), 2)  # (part of p1, part of p2)

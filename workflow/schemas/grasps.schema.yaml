@@ -8,6 +8,7 @@ properties:
   min_positives: {type: integer, minimum: 0, default: 10, description: instances with fewer feasible candidates are rejected}
   affordance_sigma_rel: {type: number, exclusiveMinimum: 0, default: 0.05, description: Gaussian sigma of the affordance map as a fraction of the bounding-box diagonal}
   disturbance_tilt_deg: {type: number, minimum: 0, maximum: 90, default: 10.0, description: gravity is also resisted tilted by +-this about x and y (the shake); 0 = gravity only}
+  pad_fit_tolerance: {type: number, minimum: 0, default: 0.0005, description: "m, how far a finger pad touching its contact may overlap the surface elsewhere (deeper -> pad_collision; the simulator refuses the same overlap on approach)"}
   screen: {type: boolean, default: true, description: exact analytic screens decide candidates without a solve where they prove the outcome (false = solve every SOCP; same labels)}
   solver_max_iter: {type: integer, minimum: 1, default: 100, description: clarabel iteration cap per solve}
   solver_time_limit_s: {type: number, exclusiveMinimum: 0, default: 30.0, description: clarabel time limit per solve (generous, so labels never depend on machine load)}

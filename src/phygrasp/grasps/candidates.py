@@ -15,7 +15,11 @@ direction v is drawn inside p1's friction cone, v ∝ -n1 + r (cos θ t1 + sin �
 Hits within ``1e-5 x`` the bounding-box diagonal of p1 are p1's own (or coincident) faces.
 
 Then Nguyen's antipodal test with each contact's own part friction (the closing axis inside both
-friction cones), and the gripper's width range.
+friction cones), the gripper's width range, and the pad fit: a pad (a sphere of the gripper's
+``contact_radius``) touching the surface at p with outward normal n has its centre at p + r n;
+if the surface comes closer than r - ``pad_tolerance`` to that centre anywhere else (a groove
+narrower than the pad, a thin rim, a neighbouring part) the pad cannot touch at p alone:
+``pad_collision``. The simulator's pads are exactly such spheres (phygrasp.simulation.gripper_sim).
 """
 
 from __future__ import annotations
@@ -54,6 +58,14 @@ def antipodal(axis, n1, n2, mu1, mu2, tol: float = 1e-9) -> np.ndarray:
     return (c1 >= cos1 - tol) & (c2 >= cos2 - tol)
 
 
+def pads_fit(union: PartUnion, p1, n1, p2, n2, radius: float, tolerance: float) -> np.ndarray:
+    """Whether both pads (spheres of ``radius``) touching at p1, p2 (outward normals n1, n2)
+    stay at least ``radius - tolerance`` from the surface everywhere."""
+    centres = np.concatenate([p1 + radius * n1, p2 + radius * n2])
+    clear = union.surface_distance(centres) >= radius - tolerance
+    return clear[: len(p1)] & clear[len(p1):]
+
+
 @dataclass
 class Candidates:
     """Candidate pairs of one instance (arrays over candidates). ``n1``/``n2`` are outward unit
@@ -72,7 +84,8 @@ class Candidates:
 
 
 def sample_candidates(
-    union: PartUnion, n: int, part_friction, part_preference, gripper: Gripper, rng: np.random.Generator
+    union: PartUnion, n: int, part_friction, part_preference, gripper: Gripper, rng: np.random.Generator,
+    pad_tolerance: float = 0.0005,
 ) -> Candidates:
     """``n`` candidate pairs with geometric reason codes (see the module docstring)."""
     friction = np.asarray(part_friction, dtype=np.float64)
@@ -83,10 +96,11 @@ def sample_candidates(
     t1, t2 = tangent_basis(n1)
     v = -n1 + r[:, None] * (np.cos(theta)[:, None] * t1 + np.sin(theta)[:, None] * t2)
     v /= np.linalg.norm(v, axis=1, keepdims=True)
-    return trace_pairs(union, p1, n1, part1.astype(np.int16), v, friction, gripper)
+    return trace_pairs(union, p1, n1, part1.astype(np.int16), v, friction, gripper, pad_tolerance)
 
 
-def trace_pairs(union: PartUnion, p1, n1, part1, v, part_friction, gripper: Gripper) -> Candidates:
+def trace_pairs(union: PartUnion, p1, n1, part1, v, part_friction, gripper: Gripper,
+                pad_tolerance: float = 0.0005) -> Candidates:
     """Candidates for given contacts p1 (outward normals n1, parts part1) and unit closing
     directions v: find p2 along each ray and assign geometric reason codes."""
     friction = np.asarray(part_friction, dtype=np.float64)
@@ -127,4 +141,6 @@ def trace_pairs(union: PartUnion, p1, n1, part1, v, part_friction, gripper: Grip
     ok &= anti
     code[ok & (width > gripper.max_width)] = CODE["too_wide"]
     code[ok & (width < gripper.min_width)] = CODE["too_narrow"]
+    ok = np.flatnonzero(code == PENDING)
+    code[ok[~pads_fit(union, p1[ok], n1[ok], p2[ok], n2[ok], gripper.contact_radius, pad_tolerance)]] = CODE["pad_collision"]
     return Candidates(p1=p1, n1=n1, part1=part1, p2=p2, n2=n2, part2=part2, axis=v, width=width, code=code)

@@ -8,9 +8,14 @@ scene serves every ray of every instance of the object. Face normals are made ou
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
+
+SURFACE_SPACING = 0.001  # m, spacing of the dense samples behind surface_distance
+MAX_SURFACE_SAMPLES = 400_000  # bounds memory for very large objects (their spacing grows)
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,22 @@ class PartUnion:
         tri = self.mesh.triangles[face]
         xyz = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
         return xyz, self.face_normals[face], self.face_part[face], face
+
+    @cached_property
+    def _surface_tree(self) -> cKDTree:
+        """A KD-tree over the vertices plus area-uniform samples at about SURFACE_SPACING. The
+        sample seed is fixed: the tree is a function of the geometry alone."""
+        n = int(min(MAX_SURFACE_SAMPLES, np.ceil(self.face_area.sum() / SURFACE_SPACING**2)))
+        xyz = self.sample(n, np.random.default_rng(0))[0]
+        return cKDTree(np.vstack([self.mesh.vertices, xyz]))
+
+    def surface_distance(self, points: np.ndarray) -> np.ndarray:
+        """Distance from each point (n, 3) to the nearest point of the surface. Measured to dense
+        surface samples, so it overestimates by about spacing^2 / (2 d): ~0.05 mm at d = 1 cm."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if not len(points):
+            return np.zeros(0)
+        return self._surface_tree.query(points)[0]
 
     def cast(self, points: np.ndarray, directions: np.ndarray) -> RayHits:
         """Every hit of the lines through ``points`` along unit ``directions``; the rays start a

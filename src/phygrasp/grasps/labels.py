@@ -47,6 +47,7 @@ DEFAULT_PARAMS = {
     "gravity": 9.81,  # m/s^2
     "solver_max_iter": 100,  # clarabel iteration cap: what bounds a solve, deterministically
     "solver_time_limit_s": 30.0,  # generous (a solve takes ~0.1 ms): labels must not depend on machine load
+    "pad_fit_tolerance": 0.0005,  # m, pad-surface overlap allowed away from the contact (candidates.pads_fit)
     "screen": True,  # exact analytic screens before the SOCPs (docs/force-model.md §5); False: solve all
 }
 NEGATIVE_CODES = [CODE["force_infeasible"], CODE["grip_force_exceeded"], CODE["fragility_exceeded"]]
@@ -176,7 +177,7 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
         detail = f"mass {mass}, com {com.tolist()}, friction {friction.tolist()}, max force {fmax.tolist()}"
         return None, {"reason": "bad_instance", "detail": detail, "_counts": {}, "_n_solves": 0, "_solve_time": 0.0, "_statuses": {}}
     rng = rng_for(seed, STAGE, iid)
-    cand = sample_candidates(union, int(params["n_samples"]), friction, pref, gripper, rng)
+    cand = sample_candidates(union, int(params["n_samples"]), friction, pref, gripper, rng, float(params["pad_fit_tolerance"]))
     pend = np.flatnonzero(cand.code == PENDING)
     parts = np.stack([cand.part1[pend], cand.part2[pend]], axis=1).astype(np.int64)
     res = checker.check(cand.p1[pend], cand.n1[pend], cand.p2[pend], cand.n2[pend], cand.axis[pend], friction[parts], fmax[parts], mass, com, margins=False)
