@@ -73,3 +73,20 @@ def test_job_failure_marks_the_run_failed_and_reraises(tmp_path, clean_env):
 def test_without_parent_tracking_is_off(tmp_path, clean_env):
     with job(fake_snakemake(tmp_path), "x") as run:
         assert run.run_id is None
+
+
+def test_parent_artefacts_and_metrics_land_beside_the_database(tmp_path, clean_env, monkeypatch):
+    from mlflow.tracking import MlflowClient
+
+    monkeypatch.chdir(tmp_path)
+    db = tmp_path / "results" / "mlflow.db"
+    parent = tracking.start_invocation(db, "exp", {"seed": 3}, repo=tmp_path)
+    table = tmp_path / "table1.md"
+    table.write_text("| a |\n")
+    tracking.log_parent_artifacts([table])
+    tracking.log_parent_metrics({"table1.phygrasp.general_top1": 61.5, "table2.vgn.test.auc_judd": float("nan")})
+    tracking.end_invocation("FINISHED")
+    assert (tmp_path / "results" / "mlflow-artifacts").is_dir() and not (tmp_path / "mlruns").exists()
+    assert list((tmp_path / "results" / "mlflow-artifacts").rglob("table1.md"))
+    run = MlflowClient(tracking_uri=tracking.tracking_uri(db)).get_run(parent)
+    assert run.data.metrics == {"table1.phygrasp.general_top1": 61.5}  # non-finite values are not logged

@@ -1,8 +1,14 @@
 """The whole DAG on the ten-object CI subset (tests/ten_objects.yaml), run once per session."""
 
+import json
+import os
 import re
+import signal
+import socket
 import subprocess
 import sys
+import time
+import urllib.request
 
 import pandas as pd
 import pytest
@@ -104,6 +110,8 @@ def test_dag_simulates_every_method_and_writes_the_tables(ci_run):
     table1 = pd.read_csv(ci_run / "results/tables/table1.csv")
     assert {"Analytical (upper bound)", "Physics-blind analytical", "Contact-GraspNet (ACRONYM weights)",
             "VGN (retrained on our data)", "PhyGrasp"} <= set(table1.method)
+    for figure in ("affordance_comparison", "success_rates"):
+        assert (ci_run / f"results/figures/{figure}.png").stat().st_size > 10_000
     scenarios = pd.read_parquet(ci_run / "results/sim/scenarios/trials.parquet")
     assert {"analytical", "physics_blind", "contact_graspnet", "phygrasp"} <= set(scenarios.method)
 
@@ -145,3 +153,77 @@ def test_every_job_has_a_child_run_under_one_parent(ci_run):
             "rank_contact_graspnet", "simulate_grasps", "merge_trials", "make_success_tables", "score_affordance_maps",
             "build_tsdf", "train_vgn", "predict_vgn", "evaluate_scenarios", "decompose_objects"} <= stages
     assert all(r.info.status == "FINISHED" for r in children)
+
+
+def _rest(url, body=None):
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(url, data=data, headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=30) as response:
+        return json.loads(response.read())
+
+
+def test_mlflow_server_serves_the_run_tree_and_the_table_metrics(ci_run, tmp_path):
+    from phygrasp.tracking import tracking_uri
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    base = f"http://127.0.0.1:{port}"
+    server = subprocess.Popen([sys.executable, "-m", "mlflow", "server", "--backend-store-uri",
+                               tracking_uri(ci_run / "results/mlflow.db"), "--host", "127.0.0.1", "--port", str(port),
+                               "--workers", "1"], cwd=tmp_path, env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            try:
+                urllib.request.urlopen(f"{base}/health", timeout=5)
+                break
+            except OSError:
+                assert server.poll() is None and time.monotonic() < deadline, "mlflow server did not come up"
+                time.sleep(1)
+        exp = _rest(f"{base}/api/2.0/mlflow/experiments/get-by-name?experiment_name=phygrasp")["experiment"]
+        runs = _rest(f"{base}/api/2.0/mlflow/runs/search", {"experiment_ids": [exp["experiment_id"]], "max_results": 1000})["runs"]
+        tags = [{t["key"]: t["value"] for t in r["data"].get("tags", [])} for r in runs]
+        parents = [r for r, t in zip(runs, tags) if t.get("phygrasp.kind") == "invocation"]
+        assert len(parents) == 1
+        parent = parents[0]
+        children = [t for t in tags if t.get("mlflow.parentRunId") == parent["info"]["run_id"]]
+        n_jobs = len(list((ci_run / "results/logs").rglob("*.log")))  # one log per job
+        assert len(children) == n_jobs and {"label_grasps", "train_bridge", "make_success_tables"} <= {t["stage"] for t in children}
+        metrics = {m["key"]: m["value"] for m in parent["data"]["metrics"]}
+        table1 = pd.read_csv(ci_run / "results/tables/table1.csv")
+        ours = table1[table1.source == "ours"].set_index("key")
+        for method in ("analytical", "phygrasp"):
+            for column in ("general_top1", "general_top5", "hard_top1", "hard_top5"):
+                assert metrics[f"table1.{method}.{column}"] == pytest.approx(ours.loc[method, f"{column}_rate"])
+        assert any(k.startswith("table2.") for k in metrics) and any(k.startswith("table4_sim.") for k in metrics)
+        params = {p["key"]: p["value"] for p in parent["data"]["params"]}
+        assert {"seed", "shards", "grasps.n_samples"} <= set(params)  # the config, flattened
+        assert re.fullmatch(r"[0-9a-f]{40}", tags[runs.index(parent)]["git_commit"])
+        listed = _rest(f"{base}/api/2.0/mlflow/artifacts/list?run_id={parent['info']['run_id']}")
+        assert {"table1.md", "success_rates.png"} <= {f["path"] for f in listed.get("files", [])}
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+
+
+def test_a_run_killed_while_labelling_restarts_to_identical_artefacts(ci_run, tmp_path):
+    workdir, target = tmp_path / "killed", "results/grasps/shard-0.parquet"
+    cmd = [*SNAKEMAKE, "--directory", str(workdir), "--configfile", str(CI_CONFIG), "--cores", "2", target]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    log = workdir / "results/logs/grasps/label_grasps-0.log"
+    deadline = time.monotonic() + 600
+    while not (log.exists() and "start label_grasps" in log.read_text()):
+        assert proc.poll() is None and time.monotonic() < deadline, "snakemake ended before labelling started"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGTERM)  # snakemake and the labelling job, mid-stage
+    proc.wait(timeout=120)
+    assert not (workdir / target).exists(), "the labelling job finished before it could be killed"
+    snakemake(workdir, "--cores", "2", target)  # the default profile reruns what was incomplete
+    timing = ["solve_time_s", "label_time_s"]  # wall-clock seconds, the only fields allowed to differ
+    restarted = pd.read_parquet(workdir / target).drop(columns=timing)
+    uninterrupted = pd.read_parquet(ci_run / target).drop(columns=timing)
+    pd.testing.assert_frame_equal(restarted, uninterrupted)
+    for name in ("objects/objects.parquet", "instances/shard-0.parquet", "clouds/shard-0.parquet"):
+        pd.testing.assert_frame_equal(pd.read_parquet(workdir / "results" / name), pd.read_parquet(ci_run / "results" / name))

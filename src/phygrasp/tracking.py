@@ -10,6 +10,7 @@ broken store never loses a job's artefacts.
 from __future__ import annotations
 
 import logging
+import math
 import os
 import subprocess
 import time
@@ -63,7 +64,9 @@ def start_invocation(db_path, experiment: str, config: Mapping, repo: Path) -> s
     uri = tracking_uri(db_path)
     client = _client(uri)
     exp = client.get_experiment_by_name(experiment)
-    exp_id = exp.experiment_id if exp else client.create_experiment(experiment)
+    # artefacts beside the database (under results/), not in ./mlruns of whatever the cwd is
+    artifacts = (Path(db_path).resolve().parent / "mlflow-artifacts").as_uri()
+    exp_id = exp.experiment_id if exp else client.create_experiment(experiment, artifact_location=artifacts)
     commit = git_commit(repo)
     run = client.create_run(exp_id, tags={"phygrasp.kind": "invocation", "git_commit": commit},
                             run_name=f"snakemake {time.strftime('%Y-%m-%d %H:%M:%S')}")
@@ -98,6 +101,24 @@ def log_parent_artifacts(paths) -> None:
             client.log_artifact(run_id, str(path))
     except Exception as exc:
         log.warning("MLflow: could not log artefacts to parent run: %s", exc)
+
+
+def log_parent_metrics(metrics: Mapping[str, float]) -> None:
+    """Record final numbers (table cells) on the invocation's parent run, so two invocations can
+    be compared in the MLflow UI without opening their children."""
+    uri, run_id = os.environ.get(URI_ENV), os.environ.get(PARENT_ENV)
+    if not (uri and run_id and metrics):
+        return
+    try:
+        from mlflow.entities import Metric
+
+        now = int(time.time() * 1000)
+        batch = [Metric(k, float(v), now, 0) for k, v in metrics.items() if math.isfinite(v)]
+        client = _client(uri)
+        for i in range(0, len(batch), 500):
+            client.log_batch(run_id, metrics=batch[i:i + 500])
+    except Exception as exc:
+        log.warning("MLflow: could not log metrics to parent run: %s", exc)
 
 
 class JobRun:

@@ -277,3 +277,44 @@ rule evaluate_scenarios:
 
 
 ALL_TARGETS += rules.make_success_tables.output + rules.score_affordance_maps.output + rules.evaluate_scenarios.output
+
+
+rule plot_affordance_comparison:
+    input:
+        predicted="results/predictions/full/affordance.parquet",
+        blind=shard_paths("results/methods/physics_blind/affordance-{shard}.parquet") if "physics_blind" in METHODS else [],
+        vgn=shard_paths("results/methods/vgn/affordance-{shard}.parquet") if "vgn" in METHODS else [],
+        grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+        clouds=shard_paths("results/clouds/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        report("results/figures/affordance_comparison.png", caption="../report/affordance_comparison.rst", category="Figures"),
+    params:
+        n_figures=GRASP["n_figures"],
+        seed=config["seed"],
+    log:
+        "results/logs/evaluation/plot_affordance_comparison.log",
+    benchmark:
+        "results/benchmarks/evaluation/plot_affordance_comparison.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/plot_affordance_comparison.py"
+
+
+rule plot_success_rates:
+    input:
+        tables=["results/tables/table1.csv", "results/tables/table3.csv"],
+    output:
+        report("results/figures/success_rates.png", caption="../report/success_rates.rst", category="Figures"),
+    log:
+        "results/logs/evaluation/plot_success_rates.log",
+    benchmark:
+        "results/benchmarks/evaluation/plot_success_rates.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/plot_success_rates.py"
+
+
+ALL_TARGETS += rules.plot_affordance_comparison.output + rules.plot_success_rates.output

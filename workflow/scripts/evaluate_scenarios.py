@@ -3,9 +3,9 @@ from pathlib import Path
 import pyarrow as pa
 
 from phygrasp.evaluation.scenario_run import METHODS, PARAM_KEYS, run_scenarios
-from phygrasp.evaluation.tables import NAMES
+from phygrasp.evaluation.tables import table_metrics
 from phygrasp.schemas import SIM_TRIALS, write_table
-from phygrasp.tracking import log_parent_artifacts
+from phygrasp.tracking import log_parent_artifacts, log_parent_metrics
 from phygrasp.workflow import job
 
 smk = snakemake  # noqa: F821
@@ -17,7 +17,6 @@ with job(smk, "evaluate_scenarios") as run:
     for path in out["table"]:
         run.log_artifact(path)
     log_parent_artifacts(out["table"])
-    run.log_metrics(out["counts"])
-    key = {name: m for m, name in NAMES.items()}
-    rows = out["table_rows"]
-    run.log_metrics({f"{key[m]}.{c}.overall_rate": r for m, c, r in zip(rows.method, rows.scenario, rows.overall_rate)})
+    metrics = table_metrics(out["table_rows"], "table4_sim")
+    log_parent_metrics(metrics)
+    run.log_metrics({**out["counts"], **metrics})

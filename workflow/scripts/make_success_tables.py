@@ -2,7 +2,7 @@ from pathlib import Path
 
 from phygrasp.evaluation.tables import write_tables
 from phygrasp.schemas import SIM_TRIALS, SPLITS, read_table
-from phygrasp.tracking import log_parent_artifacts
+from phygrasp.tracking import log_parent_artifacts, log_parent_metrics
 from phygrasp.workflow import job
 
 smk = snakemake  # noqa: F821
@@ -11,9 +11,10 @@ with job(smk, "make_success_tables") as run:
     test = splits[splits.split == "test"]
     sets = {"general": sorted(test.instance_id), "hard": sorted(test[test.hard].instance_id)}
     trials = {m: read_table(path, SIM_TRIALS) for m, path in zip(smk.params.methods, smk.input.trials)}
-    written = write_tables(trials, sets, Path(smk.output[0]).parent, smk.params.main, smk.params.ablations)
+    written, metrics = write_tables(trials, sets, Path(smk.output[0]).parent, smk.params.main, smk.params.ablations)
     paths = [p for group in written.values() for p in group]
     for path in paths:
         run.log_artifact(path)
     log_parent_artifacts(paths)
-    run.log_metrics({"general": len(sets["general"]), "hard": len(sets["hard"])})
+    log_parent_metrics(metrics)
+    run.log_metrics({"general": len(sets["general"]), "hard": len(sets["hard"]), **metrics})

@@ -6,7 +6,7 @@ import pyarrow as pa
 from phygrasp import metrics
 from phygrasp.evaluation.tables import write_affordance_table
 from phygrasp.schemas import AFFORDANCE_METRICS, GRASPS, PREDICTED_AFFORDANCE, SPLITS, read_table, read_tables, write_table
-from phygrasp.tracking import log_parent_artifacts
+from phygrasp.tracking import log_parent_artifacts, log_parent_metrics
 from phygrasp.workflow import job
 
 smk = snakemake  # noqa: F821
@@ -24,5 +24,7 @@ with job(smk, "score_affordance_maps") as run:
     summary = metrics.summarise(per_instance, test[test.hard].instance_id)
     paths = write_affordance_table(summary, Path(smk.output.table[0]).parent)
     log_parent_artifacts(paths)
-    for row in summary.itertuples():
-        run.log_metrics({f"{row.method}.{row.set}.{k}": getattr(row, k) for k in ("kld", "sim", "auc_judd")})
+    metrics = {f"table2.{row.method}.{row.set}.{k}": getattr(row, k) for row in summary.itertuples()
+               for k in ("kld", "sim", "auc_judd")}
+    log_parent_metrics(metrics)
+    run.log_metrics(metrics)

@@ -10,7 +10,7 @@
                                                                        -> SIM_TRIALS
     scenarios.scenario_objects(root, seed, n_variants) / scenario_instances(objects)
                                                                        -> (INSTANCES, texts)
-    tables.write_tables(trials, sets, out_dir, ...)                    -> csv / md / tex paths
+    tables.write_tables(trials, sets, out_dir, ...)                    -> (csv / md / tex paths, metrics)
 """
 
 

@@ -83,7 +83,7 @@ def success_table(trials: dict[str, pa.Table], sets: dict[str, list[str]], metho
     per method with k, n, rate, lo, hi for every column, and a formatted ``cell`` per column."""
     rows = []
     for m in methods:
-        row = {"source": "ours", "method": NAMES.get(m, m)}
+        row = {"source": "ours", "key": m, "method": NAMES.get(m, m)}
         for subset, k in COLUMNS:
             r = rate(trials[m], sets[subset], k)
             key = f"{subset}_top{k}"
@@ -91,6 +91,18 @@ def success_table(trials: dict[str, pa.Table], sets: dict[str, list[str]], metho
             row[key] = _cell(r)
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def table_metrics(ours: pd.DataFrame, table: str) -> dict[str, float]:
+    """MLflow metrics of our rows of a success or scenario table: ``<table>.<method key>[.<scenario>].<column>``
+    -> rate (%), for every ``*_rate`` column."""
+    out = {}
+    for _, row in ours.iterrows():
+        stem = ".".join([table, row["key"], *([row["scenario"]] if "scenario" in row else [])])
+        for col in ours.columns:
+            if col.endswith("_rate") and np.isfinite(row[col]):
+                out[f"{stem}.{col[:-5]}"] = float(row[col])
+    return out
 
 
 def paper_table(values: dict[str, tuple]) -> pd.DataFrame:
@@ -111,7 +123,7 @@ def scenario_table(trials: dict[str, pa.Table], labels: dict[str, tuple[str, str
     rows = []
     for m in methods:
         for condition in ("normal", "challenging"):
-            row = {"source": "ours", "method": NAMES.get(m, m), "scenario": condition}
+            row = {"source": "ours", "key": m, "method": NAMES.get(m, m), "scenario": condition}
             for col in (*SCENARIO_COLUMNS, "overall"):
                 ids = [i for i, (obj, cond) in labels.items() if cond == condition and col in (obj, "overall")]
                 r = rate(trials[m], sorted(ids), top_k)
@@ -182,18 +194,22 @@ def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: 
 def write_tables(trials: dict[str, pa.Table], sets: dict[str, list[str]], out_dir: Path, main_methods: list[str],
                  ablation_methods: list[str], scenario_trials: dict[str, pa.Table] | None = None,
                  scenario_labels: dict[str, tuple[str, str]] | None = None, scenario_methods: list[str] | None = None) -> dict[str, list[Path]]:
-    """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``; the paths."""
+    """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``. Returns
+    (table name -> written paths, MLflow metrics of every table, see ``table_metrics``)."""
     out_dir = Path(out_dir)
+    ours = {"table1": success_table(trials, sets, main_methods), "table3": success_table(trials, sets, ablation_methods)}
     written = {
-        "table1": write_table(success_table(trials, sets, main_methods), paper_table(PAPER_TABLE_I), out_dir / "table1",
+        "table1": write_table(ours["table1"], paper_table(PAPER_TABLE_I), out_dir / "table1",
                               "Table I: simulated grasp success on the general and hard test sets", "success"),
-        "table3": write_table(success_table(trials, sets, ablation_methods), paper_table(PAPER_TABLE_III), out_dir / "table3",
+        "table3": write_table(ours["table3"], paper_table(PAPER_TABLE_III), out_dir / "table3",
                               "Table III: ablations of the bridge network", "success"),
     }
     if scenario_trials is not None:
-        written["table4_sim"] = write_table(scenario_table(scenario_trials, scenario_labels, scenario_methods), paper_scenario_table(),
-                                            out_dir / "table4_sim", "Table IV-sim: the paper's real-world scenarios in simulation (top-5)", "scenario")
-    return written
+        ours["table4_sim"] = scenario_table(scenario_trials, scenario_labels, scenario_methods)
+        written["table4_sim"] = write_table(ours["table4_sim"], paper_scenario_table(), out_dir / "table4_sim",
+                                            "Table IV-sim: the paper's real-world scenarios in simulation (top-5)", "scenario")
+    metrics = {k: v for name, df in ours.items() for k, v in table_metrics(df, name).items()}
+    return written, metrics
 
 
 def affordance_table(summary: pd.DataFrame) -> pd.DataFrame:

@@ -11,6 +11,19 @@ import pyarrow as pa
 from phygrasp.grasps.labels import cloud_arrays
 
 
+def draw_cloud(ax, xyz: np.ndarray, value: np.ndarray, size: float = 4):
+    """Scatter a cloud on a 3-D axis coloured by ``value`` (viridis, 0..1), equal aspect, no axes;
+    returns the scatter (for a colour bar)."""
+    sc = ax.scatter(xyz[:, 0], xyz[:, 1], xyz[:, 2], c=value, cmap="viridis", vmin=0, vmax=1, s=size, depthshade=False)
+    lo, hi = xyz.min(0), xyz.max(0)
+    half = (hi - lo).max() / 2
+    mid = (hi + lo) / 2
+    ax.set(xlim=(mid[0] - half, mid[0] + half), ylim=(mid[1] - half, mid[1] + half), zlim=(mid[2] - half, mid[2] + half))
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_axis_off()
+    return sc
+
+
 def render_affordance_maps(grasps: pa.Table, clouds: pa.Table, out_dir: Path, instance_ids=None, max_instances: int = 6, n_pairs: int = 5) -> list[Path]:
     """One PNG per instance (``instance_ids``, default the first ``max_instances`` rows): the
     cloud coloured by affordance (viridis, 0..1) and ``n_pairs`` positive / negative pairs.
@@ -32,17 +45,11 @@ def render_affordance_maps(grasps: pa.Table, clouds: pa.Table, out_dir: Path, in
         value = np.asarray(row["affordance"], dtype=np.float64)
         fig = plt.figure(figsize=(5, 5))
         ax = fig.add_subplot(projection="3d")
-        sc = ax.scatter(xyz[:, 0], xyz[:, 1], xyz[:, 2], c=value, cmap="viridis", vmin=0, vmax=1, s=4, depthshade=False)
+        sc = draw_cloud(ax, xyz, value)
         for prefix, colour in (("pos", "tab:green"), ("neg", "tab:red")):
             for p1, p2 in list(zip(row[f"{prefix}_p1"], row[f"{prefix}_p2"]))[:n_pairs]:
                 seg = np.array([p1, p2])
                 ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colour, lw=1.5)
-        lo, hi = xyz.min(0), xyz.max(0)
-        half = (hi - lo).max() / 2
-        mid = (hi + lo) / 2
-        ax.set(xlim=(mid[0] - half, mid[0] + half), ylim=(mid[1] - half, mid[1] + half), zlim=(mid[2] - half, mid[2] + half))
-        ax.set_box_aspect((1, 1, 1))
-        ax.set_axis_off()
         counts = row["reason_counts"]
         ax.set_title(f"{iid}\n{row['n_positive']} feasible of {row['n_candidates']} ({counts['fragility_exceeded']} fragile, {counts['grip_force_exceeded']} over F)", fontsize=8)
         fig.colorbar(sc, ax=ax, shrink=0.6, label="affordance")

@@ -7,6 +7,7 @@
 #
 # Add your GPU partition to both rules (slurm_partition: gpu) or pick a model (gres: gpu:a100:1).
 executor: slurm
+rerun-incomplete: true  # as workflow/profiles/default: a killed job is rerun, not a stop
 jobs: 256                  # jobs queued at once
 latency-wait: 60           # s, for shared file systems
 retries: 1

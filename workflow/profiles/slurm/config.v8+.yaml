@@ -20,6 +20,7 @@
 # predict_grasps, probe_features) load every shard's features: at paper scale the local vision
 # features alone are 28,611 x 2048 x 64 float16 = 7.5 GB, hence their memory.
 executor: slurm
+rerun-incomplete: true  # as workflow/profiles/default: a killed job is rerun, not a stop
 jobs: 256                  # jobs queued at once
 latency-wait: 60           # s, for shared file systems
 retries: 1
