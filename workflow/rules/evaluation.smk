@@ -318,3 +318,27 @@ rule plot_success_rates:
 
 
 ALL_TARGETS += rules.plot_affordance_comparison.output + rules.plot_success_rates.output
+
+
+rule summarise_results:
+    input:
+        tables=expand("results/tables/{table}.csv", table=["table1", "table2", "table3", "table4_sim"]),
+        objects="results/objects/objects.parquet",
+        instances=shard_paths("results/instances/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        report("results/tables/summary.md", caption="../report/summary.rst", category="Tables"),
+    params:
+        seed=config["seed"],
+        shards=config["shards"],
+    log:
+        "results/logs/evaluation/summarise_results.log",
+    benchmark:
+        "results/benchmarks/evaluation/summarise_results.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/summarise_results.py"
+
+
+ALL_TARGETS += rules.summarise_results.output

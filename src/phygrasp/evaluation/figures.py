@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from phygrasp.evaluation.tables import COLUMNS
+from phygrasp.evaluation.tables import COLUMNS, PAPER_ROW
 from phygrasp.grasps.figures import draw_cloud
 from phygrasp.grasps.labels import cloud_arrays
 from phygrasp.rng import rng_for
@@ -74,10 +74,6 @@ def render_affordance_comparison(grasps: pa.Table, clouds: pa.Table, maps: dict[
     return out_path
 
 
-PAPER_NAMES = {"Analytical (upper bound)": "Analytical", "VGN (retrained on our data)": "VGN",
-               "Contact-GraspNet (ACRONYM weights)": "GraspNet"}  # the paper's row for our method
-
-
 def success_bars(table_csvs: list[Path]) -> pd.DataFrame:
     """Long table of the bars: one row per method (first table it appears in) and column of
     Tables I/III, with our rate, Wilson lo/hi and the paper's rate for it (NaN where none)."""
@@ -86,7 +82,7 @@ def success_bars(table_csvs: list[Path]) -> pd.DataFrame:
     paper = df[df.source == "paper"].drop_duplicates("method").set_index("method")
     rows = []
     for _, row in ours.iterrows():
-        ref = PAPER_NAMES.get(row["method"], row["method"])
+        ref = PAPER_ROW.get(row["method"], row["method"])
         for subset, k in COLUMNS:
             key = f"{subset}_top{k}"
             rows.append({"method": row["method"], "column": key, "rate": row[f"{key}_rate"], "lo": row[f"{key}_lo"],

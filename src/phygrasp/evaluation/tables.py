@@ -29,6 +29,9 @@ NAMES = {
     "phygrasp_no_global": "w/o Global",
     "phygrasp_no_language": "w/o Language",
 }
+# our method (display name) -> the paper's row it stands beside (our stand-ins included)
+PAPER_ROW = {"Analytical (upper bound)": "Analytical", "Contact-GraspNet (ACRONYM weights)": "GraspNet",
+             "VGN (retrained on our data)": "VGN"}
 # paper Table I / III: general top-1, top-5, hard top-1, top-5 (%)
 PAPER_TABLE_I = {
     "Analytical": (78.0, 92.1, 70.0, 87.6), "GraspNet": (56.4, 83.2, 50.5, 77.6),

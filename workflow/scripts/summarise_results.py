@@ -1,0 +1,21 @@
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from phygrasp.evaluation.summary import write_summary
+from phygrasp.schemas import SPLITS, read_table
+from phygrasp.tracking import git_commit, log_parent_artifacts
+from phygrasp.workflow import job
+
+smk = snakemake  # noqa: F821
+with job(smk, "summarise_results") as run:
+    splits = read_table(smk.input.splits, SPLITS).to_pandas()
+    test = splits[splits.split == "test"]
+    sizes = {"objects": pq.read_metadata(smk.input.objects).num_rows,
+             "instances": sum(pq.read_metadata(p).num_rows for p in smk.input.instances),
+             "labelled instances": len(splits), "test instances": len(test), "hard-set instances": int(test.hard.sum())}
+    tables = {Path(p).stem: Path(p) for p in smk.input.tables}
+    provenance = f"seed {smk.params.seed}, {smk.params.shards} shards, commit {git_commit(Path(smk.scriptdir))[:10]}"
+    path = write_summary(tables, sizes, smk.output[0], provenance)
+    log_parent_artifacts([path])
+    run.log_metrics({k.replace(" ", "_"): v for k, v in sizes.items()})
