@@ -94,14 +94,14 @@ def write_table(table: pa.Table, path, schema: pa.Schema, **kwargs) -> None:
     os.replace(tmp, path)
 
 
-def read_table(path, schema: pa.Schema) -> pa.Table:
-    """Read an artefact and check it was written with ``schema``'s name and version."""
-    table = pq.read_table(path)
+def read_table(path, schema: pa.Schema, columns=None) -> pa.Table:
+    """Read an artefact (only ``columns`` when given: the others are never decoded) and check it
+    was written with ``schema``'s name and version."""
     want = schema.metadata[b"phygrasp.schema"]
-    got = (table.schema.metadata or {}).get(b"phygrasp.schema")
+    got = (pq.read_schema(path).metadata or {}).get(b"phygrasp.schema")
     if got != want:
         raise ValueError(f"{path}: expected schema {want.decode()}, found {got.decode() if got else 'none'}; rerun the stage that writes it")
-    return table
+    return pq.read_table(path, columns=columns)
 
 
 def read_tables(paths, schema: pa.Schema, columns=None, keep_ids=None, id_column: str | None = None) -> pa.Table:
@@ -109,10 +109,15 @@ def read_tables(paths, schema: pa.Schema, columns=None, keep_ids=None, id_column
     id (the schema's first column unless ``id_column``) is in ``keep_ids``."""
     import pyarrow.compute as pc
 
-    tables = [read_table(p, schema) for p in paths]
+    key = id_column or schema.names[0]
+    wanted = None if columns is None else list(dict.fromkeys([*columns, *([key] if keep_ids is not None else [])]))
+    tables = []
+    for p in paths:  # filter shard by shard, so only the kept rows of each are ever held together
+        table = read_table(p, schema, wanted)
+        if keep_ids is not None:
+            table = table.filter(pc.is_in(table.column(key), value_set=pa.array(keep_ids)))
+        tables.append(table)
     table = pa.concat_tables(tables) if tables else schema.empty_table()
-    if keep_ids is not None:
-        table = table.filter(pc.is_in(table.column(id_column or schema.names[0]), value_set=pa.array(keep_ids)))
     return table.select(columns) if columns else table
 
 

@@ -189,12 +189,16 @@ class DeviceInputs:
 
     def __init__(self, data: BridgeData, variant: str, device: torch.device):
         self.device = device
-        self.language = torch.tensor(np.asarray(data.language_for(variant)), dtype=torch.float32, device=device)
-        self.global_feat = torch.tensor(data.global_feat, dtype=torch.float32, device=device)
-        self.local_feat = torch.tensor(data.local_feat, dtype=torch.float16, device=device)
-        self.xyz = torch.tensor(normalise_xyz(data.xyz), device=device)
-        self.affordance = torch.tensor(data.affordance, dtype=torch.float32, device=device)
-        self.instance_object = torch.tensor(data.instance_object, dtype=torch.int64, device=device)
+
+        def tensor(array, dtype):  # shares the numpy buffer on the CPU (the local features are the bulk)
+            return torch.as_tensor(np.ascontiguousarray(array, dtype=dtype), device=device)
+
+        self.language = tensor(data.language_for(variant), np.float32)
+        self.global_feat = tensor(data.global_feat, np.float32)
+        self.local_feat = tensor(data.local_feat, np.float16)
+        self.xyz = tensor(normalise_xyz(data.xyz), np.float32)
+        self.affordance = tensor(data.affordance, np.float32)
+        self.instance_object = tensor(data.instance_object, np.int64)
 
     def gather(self, batch: np.ndarray, points: np.ndarray | None = None) -> tuple[torch.Tensor, ...]:
         """(language (B, D_l), global (B, D_g), local (B, M, D_loc), xyz (B, M, 3)) of instances
@@ -207,6 +211,9 @@ class DeviceInputs:
         return self.language[b], self.global_feat[obj], self.local_feat[obj[:, None], pts], self.xyz[obj[:, None], pts]
 
 
+GRASP_COLUMNS = ["instance_id", "object_id", "pos_index", "neg_index", "affordance"]  # what training reads
+
+
 def load_bridge_data(vision, language, grasps, splits, clouds, neutral=None) -> BridgeData:
     """:meth:`BridgeData.from_tables` from artefact paths (lists of shard files; ``splits`` and
     ``neutral`` single files), each checked against its schema."""
@@ -216,5 +223,6 @@ def load_bridge_data(vision, language, grasps, splits, clouds, neutral=None) -> 
 
     neutral_feature = read_language_features(neutral)[1][0] if neutral else None
     return BridgeData.from_tables(read_tables(vision, VISION_FEATURES), read_tables(language, LANGUAGE_FEATURES),
-                                  read_tables(grasps, GRASPS), read_table(splits, SPLITS), read_tables(clouds, CLOUDS),
+                                  read_tables(grasps, GRASPS, columns=GRASP_COLUMNS), read_table(splits, SPLITS),
+                                  read_tables(clouds, CLOUDS, columns=["object_id", "xyz", "normals"]),
                                   neutral_feature=neutral_feature)
