@@ -13,13 +13,13 @@ objects:
   source: synthetic        # synthetic (embedded generator) | partnet
   partnet_root: null       # path to PartNet data_v0 when source is partnet
   categories: null         # null = all
-  per_category: 18        # 17 categories x 18 = 306 objects, x 8 configs = 2,448 instances
+  per_category: 12        # 17 categories x 12 = 204 objects, x 12 configs = 2,448 instances
   default_real_size: 0.2   # m, PartNet categories missing from objects.real_size (see the schema for the table)
 
 materials:
   table: null              # null = bundled 36-material table
   names: null              # null = all materials
-  configs_per_object: 8
+  configs_per_object: 12
   distinct_per_instance: true
   preference_fraction: 0.5
   fragility_force_base: 10.0   # max normal force of a level-L part = base**L N

@@ -99,3 +99,16 @@ def test_table_metrics_name_every_rate_by_table_method_and_column():
     metrics = tables.table_metrics(ours, "table1")
     assert metrics == {"table1.phygrasp.general_top1": 50.0, "table1.phygrasp.general_top5": 50.0,
                        "table1.phygrasp.hard_top1": 0.0, "table1.phygrasp.hard_top5": 0.0}
+
+
+def test_a_method_run_on_a_subset_is_scored_on_that_subset_only(tmp_path):
+    sets = {"general": ["a", "b", "c", "d"], "hard": ["c", "d"]}
+    trials = {"contact_graspnet": trials_of({"a": "1", "c": "0"}), "analytical": trials_of({"a": "1", "c": "1"})}
+    written, metrics = tables.write_tables(trials, sets, tmp_path, ["analytical", "contact_graspnet"], ["analytical"],
+                                           evaluated_on={"contact_graspnet": ["a", "c"]})
+    df = pd.read_csv(written["table1"][0]).set_index("method")
+    cgn = df.loc["Contact-GraspNet (ACRONYM weights)"]
+    assert (cgn.general_top1_n, cgn.general_top1_rate, cgn.hard_top1_n, cgn.hard_top1_rate) == (2, 50.0, 1, 0.0)
+    assert df.loc["Analytical (upper bound)", "general_top1_n"] == 4  # everyone else: the whole set
+    assert "general n = 2, hard n = 1" in written["table1"][1].read_text()
+    assert metrics["table1.contact_graspnet.general_top1"] == 50.0

@@ -2,6 +2,10 @@
 from phygrasp import tracking
 
 SHARDS = list(range(config["shards"]))
+# Priority of the jobs on the path to training (materials -> labels -> language -> features ->
+# network): with few cores the decompositions and baselines then fill the gaps instead of
+# holding up everything downstream.
+CRITICAL_PATH = 10
 ALL_TARGETS = []
 
 

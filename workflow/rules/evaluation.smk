@@ -212,6 +212,8 @@ rule make_success_tables:
         methods=METHODS,
         main=[m for m in ["analytical", "physics_blind", "contact_graspnet", "vgn", "phygrasp"] if m in METHODS],
         ablations=[m for m in ["phygrasp_no_local", "phygrasp_no_global", "phygrasp_no_language", "phygrasp"] if m in METHODS],
+        max_objects={"contact_graspnet": EVAL["contact_graspnet"]["max_objects"]} if "contact_graspnet" in METHODS else {},
+        seed=config["seed"],
     log:
         "results/logs/evaluation/make_success_tables.log",
     benchmark:

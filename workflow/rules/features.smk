@@ -16,6 +16,7 @@ rule pretrain_vision:
         split=config["language"]["split"],
         seed=config["seed"],
     threads: 2
+    priority: CRITICAL_PATH
     log:
         "results/logs/features/pretrain_vision.log",
     benchmark:
@@ -36,6 +37,7 @@ rule extract_vision:
         vision=FEAT["vision"],
         seed=config["seed"],
     threads: 2
+    priority: CRITICAL_PATH
     log:
         "results/logs/features/extract_vision-{shard}.log",
     benchmark:
@@ -53,6 +55,7 @@ rule extract_language:
         "results/features/language/shard-{shard}.parquet",
     params:
         language=FEAT["language"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/features/extract_language-{shard}.log",
     benchmark:
@@ -68,6 +71,7 @@ rule encode_neutral_sentence:
         "results/features/language/neutral.parquet",
     params:
         language=FEAT["language"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/features/encode_neutral_sentence.log",
     benchmark:

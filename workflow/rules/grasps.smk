@@ -13,6 +13,7 @@ rule sample_clouds:
     params:
         n_points=GRASP["n_points"],
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/grasps/sample_clouds-{shard}.log",
     benchmark:
@@ -36,6 +37,7 @@ rule label_grasps:
         gripper=config["gripper"],
         label=LABEL_PARAMS,
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/grasps/label_grasps-{shard}.log",
     benchmark:

@@ -14,6 +14,7 @@ rule summarise_instances:
         language=LANGUAGE,
         cache_dir=LLM_CACHE,
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/language/summarise_instances-{shard}.log",
     benchmark:
@@ -33,6 +34,7 @@ rule split_instances:
     params:
         language=LANGUAGE,
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/language/split_instances.log",
     benchmark:
@@ -54,6 +56,7 @@ rule judge_hard_set:
         language=LANGUAGE,
         cache_dir=LLM_CACHE,
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/language/judge_hard_set.log",
     benchmark:

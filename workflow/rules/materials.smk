@@ -16,6 +16,7 @@ rule sample_materials:
         preference_fraction=MAT["preference_fraction"],
         force_base=MAT["fragility_force_base"],
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/materials/sample_materials-{shard}.log",
     benchmark:

@@ -25,6 +25,7 @@ rule train_bridge:
         device=NET["device"],
         seed=config["seed"],
     threads: 1
+    priority: CRITICAL_PATH
     log:
         "results/logs/network/train_bridge-{variant}.log",
     benchmark:
@@ -47,6 +48,7 @@ rule predict_grasps:
         gripper=config["gripper"],
         device=NET["device"],
     threads: 1
+    priority: CRITICAL_PATH
     log:
         "results/logs/network/predict_grasps-{variant}.log",
     benchmark:

@@ -20,7 +20,8 @@ properties:
   finger_mass: {type: number, exclusiveMinimum: 0, default: 0.05, description: kg}
   coacd_threshold: {type: number, exclusiveMinimum: 0, default: 0.05, description: coacd concavity threshold}
   coacd_max_hulls: {type: integer, minimum: -1, default: 16, description: hulls per part, -1 unlimited}
-  coacd_resolution: {type: integer, minimum: 100, default: 1000}
-  coacd_mcts_iterations: {type: integer, minimum: 1, default: 60}
-  coacd_mcts_nodes: {type: integer, minimum: 1, default: 10}
+  coacd_resolution: {type: integer, minimum: 100, default: 500, description: coacd sampling resolution of the concavity metric}
+  coacd_mcts_iterations: {type: integer, minimum: 1, default: 20, description: coacd cutting-plane search iterations}
+  coacd_mcts_nodes: {type: integer, minimum: 1, default: 10, description: coacd child nodes per expansion}
+  coacd_mcts_max_depth: {type: integer, minimum: 1, default: 2, description: coacd cutting-plane search depth}
   convex_tolerance: {type: number, minimum: 0, default: 0.01, description: a part within this volume fraction of its hull stays one hull}

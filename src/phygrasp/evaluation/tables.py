@@ -81,14 +81,19 @@ def _cell(r: dict) -> str:
     return "n/a" if not r["n"] else f"{r['rate']:.1f} [{r['lo']:.1f}, {r['hi']:.1f}]"
 
 
-def success_table(trials: dict[str, pa.Table], sets: dict[str, list[str]], methods: list[str]) -> pd.DataFrame:
+def success_table(trials: dict[str, pa.Table], sets: dict[str, list[str]], methods: list[str],
+                  evaluated_on: dict[str, list[str]] | None = None) -> pd.DataFrame:
     """Rows per method, the paper's four columns (general/hard x top-1/top-5): one row of numbers
-    per method with k, n, rate, lo, hi for every column, and a formatted ``cell`` per column."""
+    per method with k, n, rate, lo, hi for every column, and a formatted ``cell`` per column.
+    A method in ``evaluated_on`` (too slow for the whole test set) is scored on those instances
+    of each set only, so its n is smaller rather than its misses counted as failures."""
     rows = []
     for m in methods:
         row = {"source": "ours", "key": m, "method": NAMES.get(m, m)}
+        only = set((evaluated_on or {}).get(m, ())) or None
         for subset, k in COLUMNS:
-            r = rate(trials[m], sets[subset], k)
+            ids = sets[subset] if only is None else [i for i in sets[subset] if i in only]
+            r = rate(trials[m], ids, k)
             key = f"{subset}_top{k}"
             row.update({f"{key}_{f}": r[f] for f in ("rate", "lo", "hi", "k", "n")})
             row[key] = _cell(r)
@@ -163,7 +168,15 @@ def _latex(df: pd.DataFrame, cols: list[str], headers: list[str]) -> str:
     return "\n".join(lines + [r"\bottomrule", r"\end{tabular}"])
 
 
-def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: str, kind: str) -> list[Path]:
+def subset_notes(ours: pd.DataFrame, evaluated_on: dict[str, list[str]] | None) -> list[str]:
+    """One line per row of ``ours`` scored on a subset, saying on how many instances."""
+    keys = set(evaluated_on or {})
+    return [f"{r['method']}: evaluated on a seeded subset of the test objects (general n = {r['general_top1_n']}, "
+            f"hard n = {r['hard_top1_n']}); its rates are over that subset." for _, r in ours.iterrows() if r["key"] in keys]
+
+
+def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: str, kind: str,
+                notes: list[str] = ()) -> list[Path]:
     """``out_stem``.csv (ours and paper rows, all numbers), .md and .tex (ours, then the paper's
     numbers as a separately labelled reference block). ``kind``: "success" (Tables I, III) or
     "scenario" (Table IV-sim)."""
@@ -182,6 +195,7 @@ def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: 
     else:
         cols = ["method", "scenario", *SCENARIO_COLUMNS, "overall"]
         headers = ["Method", "Scenario", "Banana", "Hammer", "Bottle", "Overall"]
+    note = " ".join([note, *notes])
     csv = out_stem.with_suffix(".csv")
     pd.concat([ours, paper], ignore_index=True).to_csv(csv, index=False)
     md = out_stem.with_suffix(".md")
@@ -196,14 +210,18 @@ def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: 
 
 def write_tables(trials: dict[str, pa.Table], sets: dict[str, list[str]], out_dir: Path, main_methods: list[str],
                  ablation_methods: list[str], scenario_trials: dict[str, pa.Table] | None = None,
-                 scenario_labels: dict[str, tuple[str, str]] | None = None, scenario_methods: list[str] | None = None) -> dict[str, list[Path]]:
-    """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``. Returns
+                 scenario_labels: dict[str, tuple[str, str]] | None = None, scenario_methods: list[str] | None = None,
+                 evaluated_on: dict[str, list[str]] | None = None) -> tuple[dict[str, list[Path]], dict[str, float]]:
+    """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``; methods in
+    ``evaluated_on`` are scored on those instances only (``success_table``). Returns
     (table name -> written paths, MLflow metrics of every table, see ``table_metrics``)."""
     out_dir = Path(out_dir)
-    ours = {"table1": success_table(trials, sets, main_methods), "table3": success_table(trials, sets, ablation_methods)}
+    ours = {"table1": success_table(trials, sets, main_methods, evaluated_on),
+            "table3": success_table(trials, sets, ablation_methods, evaluated_on)}
     written = {
         "table1": write_table(ours["table1"], paper_table(PAPER_TABLE_I), out_dir / "table1",
-                              "Table I: simulated grasp success on the general and hard test sets", "success"),
+                              "Table I: simulated grasp success on the general and hard test sets", "success",
+                              subset_notes(ours["table1"], evaluated_on)),
         "table3": write_table(ours["table3"], paper_table(PAPER_TABLE_III), out_dir / "table3",
                               "Table III: ablations of the bridge network", "success"),
     }

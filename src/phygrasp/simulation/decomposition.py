@@ -31,9 +31,13 @@ log = logging.getLogger(__name__)
 DEFAULTS = {
     "coacd_threshold": 0.05,  # coacd's concavity threshold (fraction of the part's size)
     "coacd_max_hulls": 16,  # at most this many hulls per part (-1: unlimited)
-    "coacd_resolution": 1000,  # coacd's sampling resolution for the concavity metric
-    "coacd_mcts_iterations": 60,  # coacd's cutting-plane search: iterations
-    "coacd_mcts_nodes": 10,  # coacd's cutting-plane search: child nodes per expansion
+    # coacd's cutting-plane search: sampling resolution of the concavity metric, iterations, child
+    # nodes per expansion, depth. 500 / 20 / 10 / 2 decompose ~35% faster than 1000 / 60 / 10 / 3
+    # with the same hull count and a similar hull/part volume ratio (measured on mug, bottle, kettle)
+    "coacd_resolution": 500,
+    "coacd_mcts_iterations": 20,
+    "coacd_mcts_nodes": 10,
+    "coacd_mcts_max_depth": 2,
     "convex_tolerance": 0.01,  # a part within this fraction of its hull's volume is convex
 }
 
@@ -65,6 +69,7 @@ def decompose_part(mesh: trimesh.Trimesh, opts: dict) -> list[np.ndarray]:
             resolution=opts["coacd_resolution"],
             mcts_iterations=opts["coacd_mcts_iterations"],
             mcts_nodes=opts["coacd_mcts_nodes"],
+            mcts_max_depth=opts["coacd_mcts_max_depth"],
             seed=0,
         )
     except Exception as exc:  # coacd raises on meshes it cannot repair; keep the part, as its hull
