@@ -112,6 +112,8 @@ def test_dag_simulates_every_method_and_writes_the_tables(ci_run):
             "VGN (retrained on our data)", "PhyGrasp"} <= set(table1.method)
     for figure in ("affordance_comparison", "success_rates"):
         assert (ci_run / f"results/figures/{figure}.png").stat().st_size > 10_000
+    summary = (ci_run / "results/tables/summary.md").read_text()
+    assert f"{len(test_ids)} test instances" in summary and "Table I:" in summary and "Table IV-sim" in summary
     scenarios = pd.read_parquet(ci_run / "results/sim/scenarios/trials.parquet")
     assert {"analytical", "physics_blind", "contact_graspnet", "phygrasp"} <= set(scenarios.method)
 
@@ -227,3 +229,16 @@ def test_a_run_killed_while_labelling_restarts_to_identical_artefacts(ci_run, tm
     pd.testing.assert_frame_equal(restarted, uninterrupted)
     for name in ("objects/objects.parquet", "instances/shard-0.parquet", "clouds/shard-0.parquet"):
         pd.testing.assert_frame_equal(pd.read_parquet(workdir / "results" / name), pd.read_parquet(ci_run / "results" / name))
+
+
+def test_report_is_self_contained_with_every_figure_and_table_captioned(ci_run):
+    report = ci_run / "report.html"
+    snakemake(ci_run, "--report", str(report))
+    html = report.read_text(errors="replace")
+    assert report.stat().st_size > 200_000  # the figures are embedded, not linked
+    for caption in sorted((REPO / "workflow" / "report").glob("*.rst")):
+        first_words = " ".join(caption.read_text().split()[:4])
+        assert first_words in html, f"caption {caption.name} missing from the report"
+    for name in ("table1.md", "table2.md", "table3.md", "table4_sim.md", "summary.md", "dataset_stats.png",
+                 "affordance_comparison.png", "success_rates.png"):
+        assert name in html

@@ -13,7 +13,7 @@
 # file plus `gres: gpu:1` on those two rules; network.device: auto picks CUDA when present).
 #
 # Sizes: the per-shard rules are sized for <= ~1,200 instances (~110 objects) per shard, which
-# holds for the default config (306 objects / 4 shards) and configs/paper-scale.yaml
+# holds for the default config (204 objects / 4 shards) and configs/paper-scale.yaml
 # (28,611 objects / 256 shards). Measured on the default config (shared 2-core machine):
 # label_grasps 77-85 s per shard of ~610 instances, read_objects 1-3 s, sample_clouds ~4 s.
 # Runtimes carry a ~10x margin. The all-shard rules (pretrain_vision, train_bridge,
