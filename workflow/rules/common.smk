@@ -2,7 +2,7 @@
 from phygrasp import tracking
 
 SHARDS = list(range(config["shards"]))
-# Priority of the jobs on the path to training (materials -> labels -> language -> features ->
+# Priority of the jobs on the path to training (objects -> materials -> labels -> language -> features ->
 # network): with few cores the decompositions and baselines then fill the gaps instead of
 # holding up everything downstream.
 CRITICAL_PATH = 10

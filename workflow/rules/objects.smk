@@ -11,6 +11,7 @@ rule generate_objects:
         categories=OBJ["categories"],
         per_category=OBJ["per_category"],
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/objects/generate_objects.log",
     benchmark:
@@ -36,6 +37,7 @@ rule read_objects:
         default_real_size=OBJ["default_real_size"],
         n_shards=config["shards"],
         seed=config["seed"],
+    priority: CRITICAL_PATH
     log:
         "results/logs/objects/read_objects-{shard}.log",
     benchmark:
@@ -53,6 +55,7 @@ rule merge_objects:
     output:
         table="results/objects/objects.parquet",
         rejects="results/objects/rejects.parquet",
+    priority: CRITICAL_PATH
     log:
         "results/logs/objects/merge_objects.log",
     benchmark:

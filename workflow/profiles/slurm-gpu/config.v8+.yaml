@@ -134,6 +134,18 @@ set-resources:
     mem_mb: 2048
     runtime: 15
     cpus_per_task: 1
+  plot_affordance_comparison:   # a few instances' maps; reads every shard's clouds and labels
+    mem_mb: 4096
+    runtime: 15
+    cpus_per_task: 1
+  plot_success_rates:
+    mem_mb: 1024
+    runtime: 5
+    cpus_per_task: 1
+  summarise_results:
+    mem_mb: 2048
+    runtime: 10
+    cpus_per_task: 1
   make_success_tables:
     mem_mb: 2048
     runtime: 15

@@ -1,6 +1,6 @@
 # Slurm workflow profile for the official executor plugin (snakemake-executor-plugin-slurm 2.8.0):
 #
-#   pip install snakemake-executor-plugin-slurm==2.8.0
+#   (the plugin is pinned in pyproject.toml and installed by scripts/setup.sh)
 #   snakemake --workflow-profile workflow/profiles/slurm [--configfile configs/paper-scale.yaml]
 #
 # Every key is a snakemake command-line option; only `executor: slurm` needs the plugin (the
@@ -144,6 +144,18 @@ set-resources:
   merge_trials:
     mem_mb: 2048
     runtime: 15
+    cpus_per_task: 1
+  plot_affordance_comparison:   # a few instances' maps; reads every shard's clouds and labels
+    mem_mb: 4096
+    runtime: 15
+    cpus_per_task: 1
+  plot_success_rates:
+    mem_mb: 1024
+    runtime: 5
+    cpus_per_task: 1
+  summarise_results:
+    mem_mb: 2048
+    runtime: 10
     cpus_per_task: 1
   make_success_tables:
     mem_mb: 2048
