@@ -92,3 +92,18 @@ def test_parquet_round_trip_with_metadata(tiny_lm, tmp_path):
     assert got_ids == ids
     np.testing.assert_array_equal(got, feats)
     assert info == {"model": "tiny-llama", "layer": 2, "pooling": "mean_nonpad"}
+
+
+def test_blocks_after_the_layer_and_the_lm_head_never_run(tiny_lm):
+    model, tok = tiny_lm
+    calls = []
+    handles = [model.get_decoder().layers[2].register_forward_hook(lambda *a: calls.append("block 3")),
+               model.get_output_embeddings().register_forward_hook(lambda *a: calls.append("lm head"))]
+    try:
+        language.extract_language(TEXTS, model, tok, layer=2, batch_size=3)
+        assert calls == []
+        language.extract_language(TEXTS[:1], model, tok, layer=4, batch_size=3)  # the last layer: full pass
+        assert "block 3" in calls
+    finally:
+        for h in handles:
+            h.remove()

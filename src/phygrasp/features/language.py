@@ -58,13 +58,42 @@ def extract_language(texts: list[str], model, tokenizer, layer: int, batch_size:
             rows = order[s : s + batch_size]
             enc = tokenizer([texts[i] for i in rows], return_tensors="pt", padding=True)
             mask = enc["attention_mask"]
-            hidden = model(input_ids=enc["input_ids"], attention_mask=mask, output_hidden_states=True).hidden_states[layer]
+            hidden = hidden_state(model, layer, enc["input_ids"], mask)
             m = mask.unsqueeze(-1).to(torch.float32)
             out[rows] = ((hidden.float() * m).sum(1) / m.sum(1).clamp_min(1.0)).numpy()
     finally:
         tokenizer.padding_side = side
         model.train(was_training)
     return out
+
+
+class _Stop(Exception):
+    """Raised by a forward hook to end a forward pass once the wanted block has run."""
+
+
+def hidden_state(model, layer: int, input_ids: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """``output_hidden_states[layer]`` of the model, computing only blocks 1..layer: the blocks
+    after it and the LM head (a vocabulary-sized matmul per token) never run. Models without a
+    ``layers`` list on their decoder, the embeddings (0) and the last, normed layer take the
+    full forward pass."""
+    decoder = model.get_decoder() if hasattr(model, "get_decoder") else None
+    blocks = getattr(decoder, "layers", None)
+    if blocks is None or not 0 < layer < len(blocks):
+        return model(input_ids=input_ids, attention_mask=mask, output_hidden_states=True).hidden_states[layer]
+    captured = []
+
+    def keep_and_stop(_module, _args, output):
+        captured.append(output[0] if isinstance(output, tuple) else output)
+        raise _Stop
+
+    handle = blocks[layer - 1].register_forward_hook(keep_and_stop)
+    try:
+        decoder(input_ids=input_ids, attention_mask=mask)
+    except _Stop:
+        pass
+    finally:
+        handle.remove()
+    return captured[0]
 
 
 def neutral_feature(model, tokenizer, layer: int) -> np.ndarray:
