@@ -106,7 +106,7 @@ rule train_vgn:
     params:
         train=config["vgn"]["train"] | {"max_width": config["gripper"]["max_width"]},
         seed=config["seed"],
-    threads: 2
+    threads: 1
     log:
         "results/logs/evaluation/train_vgn.log",
     benchmark:

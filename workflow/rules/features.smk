@@ -15,7 +15,7 @@ rule pretrain_vision:
         vision=FEAT["vision"],
         split=config["language"]["split"],
         seed=config["seed"],
-    threads: 2
+    threads: 1
     priority: CRITICAL_PATH
     log:
         "results/logs/features/pretrain_vision.log",
@@ -36,7 +36,7 @@ rule extract_vision:
     params:
         vision=FEAT["vision"],
         seed=config["seed"],
-    threads: 2
+    threads: 1
     priority: CRITICAL_PATH
     log:
         "results/logs/features/extract_vision-{shard}.log",

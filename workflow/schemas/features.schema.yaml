@@ -20,7 +20,7 @@ properties:
       jitter_sigma: {type: number, minimum: 0, default: 0.001}
       jitter_clip: {type: number, minimum: 0, default: 0.005}
       extract_batch_size: {type: integer, minimum: 1, default: 16}
-      threads: {type: integer, minimum: 1, default: 2, description: torch CPU threads}
+      threads: {type: integer, minimum: 1, default: 1, description: "torch CPU threads (1: on few cores, parallel jobs use them better; the rules declare 1 thread)"}
   language:
     type: object
     additionalProperties: false

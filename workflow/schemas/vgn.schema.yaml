@@ -25,7 +25,7 @@ properties:
       max_positives: {type: integer, minimum: 1, default: 64, description: positive voxels per object}
       max_negatives: {type: integer, minimum: 0, default: 64}
       n_background: {type: integer, minimum: 0, default: 32, description: empty-space negatives per object}
-      threads: {type: integer, minimum: 1, default: 2}
+      threads: {type: integer, minimum: 1, default: 1, description: "torch CPU threads (1: on few cores, parallel jobs use them better)"}
       approach: {enum: [top_down, random], default: top_down, description: approach direction of a training grasp about its closing axis}
   predict:
     type: object
@@ -36,4 +36,4 @@ properties:
       threshold: {type: number, minimum: 0, maximum: 1, default: 0.5}
       max_grasps: {type: integer, minimum: 1, default: 20}
       snap_slack_voxels: {type: number, minimum: 0, default: 2.0}
-      threads: {type: integer, minimum: 1, default: 2}
+      threads: {type: integer, minimum: 1, default: 1, description: "torch CPU threads (1: on few cores, parallel jobs use them better)"}

@@ -92,7 +92,7 @@ DEFAULTS = {
     "jitter_sigma": 0.001,
     "jitter_clip": 0.005,
     "extract_batch_size": 16,
-    "threads": 2,
+    "threads": 1,
 }
 
 

@@ -35,7 +35,7 @@ from phygrasp.vgn.network import VGNNet
 from phygrasp.vgn.train import CHECKPOINT, background_voxels
 from phygrasp.vgn.tsdf import Volume
 
-DEFAULTS = {"smooth_sigma": 1.0, "max_filter": 4, "threshold": 0.5, "max_grasps": 20, "snap_slack_voxels": 2.0, "threads": 2}
+DEFAULTS = {"smooth_sigma": 1.0, "max_filter": 4, "threshold": 0.5, "max_grasps": 20, "snap_slack_voxels": 2.0, "threads": 1}
 
 
 def load_vgn(model_dir) -> tuple[VGNNet, dict]:

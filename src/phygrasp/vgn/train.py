@@ -46,7 +46,7 @@ DEFAULTS = {
     "max_positives": 64,
     "max_negatives": 64,
     "n_background": 32,
-    "threads": 2,
+    "threads": 1,
     "approach": "top_down",  # top_down | random (see network.grasp_frames)
     "max_width": 0.14,  # m, the gripper's opening (widths are learnt as a fraction of it)
 }

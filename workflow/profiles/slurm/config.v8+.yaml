@@ -80,11 +80,11 @@ set-resources:
   pretrain_vision:
     mem_mb: 16384
     runtime: 1440
-    cpus_per_task: 2
+    cpus_per_task: 1
   extract_vision:
     mem_mb: 4096
     runtime: 120
-    cpus_per_task: 2
+    cpus_per_task: 1
   extract_language:        # SmolLM2-135M in fp32
     mem_mb: 4096
     runtime: 120
@@ -132,7 +132,7 @@ set-resources:
   train_vgn:               # ~14 s per epoch per 300 objects on 2 cores; paper scale ~1,300 s
     mem_mb: 16384
     runtime: 720
-    cpus_per_task: 2
+    cpus_per_task: 1
   predict_vgn:
     mem_mb: 4096
     runtime: 60
