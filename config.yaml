@@ -66,6 +66,12 @@ language:
     backend: rules         # rules | local | openai (the paper's A/B prompt)
     fraction: 0.30         # rules: top share of the test set (paper: 370 of 10,000; >= 100 here)
 
+features:
+  vision:
+    # ShapeNetPart index of each object category: the decoder input of seg_model pointnext_s_partseg
+    seg_category_ids: {airplane: 0, bag: 1, cap: 2, car: 3, chair: 4, earphone: 5, guitar: 6, knife: 7, lamp: 8,
+                       laptop: 9, motorbike: 10, mug: 11, pistol: 12, rocket: 13, skateboard: 14, table: 15}
+
 simulation:                # PyBullet trials (VGN-like protocol: close, lift 0.1 m, hold)
   time_step: 0.004166666666666667   # 1/240 s
   solver_iterations: 150

@@ -68,3 +68,10 @@ def test_vgn_schema_defaults_are_the_library_defaults():
     assert schema["tsdf"] == tsdf.DEFAULTS
     assert schema["predict"] == predict.DEFAULTS
     assert schema["train"] == {k: v for k, v in train.DEFAULTS.items() if k != "max_width"}  # from gripper
+
+
+def test_vision_schema_defaults_are_the_library_defaults():
+    from phygrasp.features import vision
+
+    schema = config.validate({})["features"]["vision"]
+    assert schema == {k: v for k, v in vision.DEFAULTS.items() if k != "cls_model"}  # the classifier is not configurable

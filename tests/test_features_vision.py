@@ -187,3 +187,107 @@ def test_batchnorm_recalibration_matches_batch_statistics(toy):
         tr = vision.global_features(cls, pos, cls_x)
     assert cls.encoder.encoder[1][0].convs[0][1].momentum is not None  # momentum restored
     np.testing.assert_allclose(ev.numpy(), tr.numpy(), rtol=0.05, atol=0.05 * float(tr.abs().mean()))
+
+
+# --- the official ShapeNetPart part segmenter (BasePartSeg, category-conditioned decoder) -----
+
+PARTSEG = {**SMALL, "seg_model": "pointnext_s_partseg"}  # width 16 through SMALL's seg_width
+
+
+def _official_checkpoints(cfg, out):
+    """Random-weight official-format checkpoints ({"model": state_dict} .pth, ShapeNetPart's 50-part
+    and ModelNet40's 40-class heads) of ``cfg``'s models; returns ``cfg`` pointing at them."""
+    resolved = vision.resolve_cfg(cfg)
+    torch.manual_seed(2)
+    paths = {}
+    for kind, n_classes in (("seg", 50), ("cls", 40)):
+        model = vision.build_model(resolved[f"{kind}_model"], n_classes)
+        torch.save({"model": model.state_dict()}, out / f"{kind}.pth")
+        paths[f"{kind}_checkpoint"] = str(out / f"{kind}.pth")
+    return {**cfg, **paths}
+
+
+@pytest.fixture(scope="module")
+def partseg_official(tmp_path_factory):
+    return _official_checkpoints(PARTSEG, tmp_path_factory.mktemp("partseg"))
+
+
+def test_partseg_model_is_the_official_shapenetpart_architecture():
+    cfg = vision.resolve_cfg({"seg_model": "pointnext_s_partseg"})["seg_model"]
+    assert cfg["NAME"] == "BasePartSeg" and cfg["encoder_args"]["width"] == 32 and cfg["encoder_args"]["in_channels"] == 7
+    assert cfg["decoder_args"] == {"NAME": "PointNextPartDecoder", "cls_map": "curvenet", "num_classes": 16}
+    seg = vision.build_model(vision.resolve_cfg(PARTSEG)["seg_model"], 50)
+    assert vision.is_part_segmenter(seg) and seg.decoder.out_channels == 16  # the encoder width
+    assert not vision.is_part_segmenter(vision.build_model(vision.resolve_cfg(SMALL)["seg_model"], 50))
+    assert list(vision.SHAPENETPART_CATEGORY_IDS) == ["airplane", "bag", "cap", "car", "chair", "earphone", "guitar", "knife", "lamp",
+                                                      "laptop", "motorbike", "mug", "pistol", "rocket", "skateboard", "table"]
+    assert list(vision.SHAPENETPART_CATEGORY_IDS.values()) == list(range(16))
+    with pytest.raises(ValueError, match="pointnext_s_partseg"):
+        vision.resolve_cfg({"seg_model": "pointnext_l"})
+
+
+def test_partseg_checkpoint_extracts_category_conditioned_features(toy, partseg_official):
+    clouds, labels = toy
+    seg, _, _ = vision.load_vision(None, partseg_official)
+    state = torch.load(partseg_official["seg_checkpoint"], weights_only=True)["model"]
+    assert all(torch.equal(v, state[k]) for k, v in seg.state_dict().items() if k.startswith(("encoder.", "decoder.")))
+    lamps = labels.index[labels["category"] == "lamp"][:2].tolist()
+    one = clouds.take(lamps)
+    oids = labels["object_id"][lamps].tolist()
+    as_lamp = {oid: "lamp" for oid in oids}
+    g, loc, ids = vision.extract_vision(one, None, partseg_official, categories=as_lamp)
+    assert ids == oids and loc.shape == (2, 256, seg.decoder.out_channels) and g.shape == (2, 256)
+    _, again, _ = vision.extract_vision(one, None, partseg_official, categories=as_lamp)
+    g_table, as_table, _ = vision.extract_vision(one, None, partseg_official, categories={oid: "table" for oid in oids})
+    np.testing.assert_array_equal(loc, again)
+    np.testing.assert_array_equal(g, g_table)  # the classifier is not conditioned
+    diff = np.abs(loc.astype(np.float32) - as_table.astype(np.float32))
+    assert diff.mean() > 0.01 * np.abs(loc.astype(np.float32)).mean()  # the category id conditions the local features
+    # the id comes from seg_category_ids: mapping "table" to lamp's index gives lamp's features
+    _, remapped, _ = vision.extract_vision(one, None, {**partseg_official, "seg_category_ids": {"table": 8}}, categories={oid: "table" for oid in oids})
+    np.testing.assert_array_equal(remapped, loc)
+
+
+def test_partseg_needs_a_mapped_category_for_every_object(toy, partseg_official):
+    clouds, labels = toy
+    cats = dict(zip(labels["object_id"], labels["category"]))  # bottle, hammer, lamp, table
+    with pytest.raises(ValueError, match=r"\['bottle', 'hammer'\] have no id in features\.vision\.seg_category_ids"):
+        vision.extract_vision(clouds, None, partseg_official, categories=cats)
+    with pytest.raises(ValueError, match="needs each object's category"):
+        vision.extract_vision(clouds.slice(0, 1), None, partseg_official)
+    with pytest.raises(ValueError, match="outside the part decoder's 0-15"):
+        vision.extract_vision(clouds, None, {**partseg_official, "seg_category_ids": {c: 16 for c in set(cats.values())}}, categories=cats)
+
+
+def test_mismatched_segmenter_checkpoints_fail_clearly(toy, tmp_path, partseg_official):
+    clouds, labels = toy
+    cats = {oid: "lamp" for oid in labels["object_id"]}
+    base = _official_checkpoints(SMALL, tmp_path)
+    for cfg in ({**partseg_official, "seg_model": "pointnext_s"},  # a part-seg checkpoint as BaseSeg
+                {**base, "seg_model": "pointnext_s_partseg"},  # a BaseSeg checkpoint as part-seg
+                {**partseg_official, "seg_width": 32}):  # another width
+        with pytest.raises(ValueError, match="does not fit the configured model"):
+            vision.extract_vision(clouds.slice(0, 1), None, cfg, categories=cats)
+
+
+def test_pretraining_a_partseg_model_feeds_it_the_categories(toy, tmp_path):
+    clouds, labels = toy
+    ids = {"bottle": 0, "hammer": 1, "lamp": 2, "table": 3}
+    cfg = {**PARTSEG, "epochs": 1, "seg_category_ids": ids}
+    metrics = vision.pretrain_vision(clouds, labels, cfg, seed=0, out_dir=tmp_path)
+    assert 0 <= metrics["seg_cat_miou"] <= 1 and metrics["seg_source"] == "pretrained"
+    _, loc, _ = vision.extract_vision(clouds.slice(0, 2), tmp_path, cfg, categories=dict(zip(labels["object_id"], labels["category"])))
+    assert loc.shape == (2, 256, 16) and np.isfinite(loc.astype(np.float32)).all()
+
+
+def test_pretraining_with_a_seg_checkpoint_skips_its_mIoU(toy, tmp_path, partseg_official, caplog):
+    """Its head knows ShapeNetPart's 50 parts, not our vocabulary: scoring it would be meaningless."""
+    clouds, labels = toy
+    cfg = {**partseg_official, "cls_checkpoint": None, "epochs": 1, "seg_category_ids": {"bottle": 0, "hammer": 1, "lamp": 2, "table": 3}}
+    with caplog.at_level("INFO", logger="phygrasp.features.vision"):
+        metrics = vision.pretrain_vision(clouds, labels, cfg, seed=0, out_dir=tmp_path)
+    assert metrics["seg_source"] == cfg["seg_checkpoint"] and "seg_cat_miou" not in metrics
+    assert 0 <= metrics["cls_accuracy"] <= 1 and metrics["cls_source"] == "pretrained"
+    assert "test-split seg metrics skipped" in caplog.text
+    with pytest.raises(ValueError, match=r"\['bottle', 'hammer'\]"):  # before any training
+        vision.pretrain_vision(clouds, labels, {**cfg, "seg_category_ids": vision.SHAPENETPART_CATEGORY_IDS}, seed=0, out_dir=tmp_path)

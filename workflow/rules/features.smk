@@ -29,6 +29,7 @@ rule pretrain_vision:
 rule extract_vision:
     input:
         clouds="results/clouds/shard-{shard}.parquet",
+        objects="results/objects/objects.parquet",
         model=VISION_MODEL,
     output:
         "results/features/vision/shard-{shard}.parquet",

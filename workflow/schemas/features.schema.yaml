@@ -5,11 +5,12 @@ properties:
   vision:
     type: object
     additionalProperties: false
-    description: PointNeXt-S (official openpoints code) segmenter (local 64-d) and classifier (global 1024-d)
+    description: PointNeXt-S (official openpoints code) segmenter (local feature = its width, 64-d by default) and classifier (global 1024-d)
     properties:
-      seg_checkpoint: {type: [string, "null"], default: null, description: official openpoints ShapeNetPart PointNeXt-S .pth; with cls_checkpoint set no pretraining runs}
+      seg_model: {type: string, enum: [pointnext_s, pointnext_s_partseg], default: pointnext_s, description: "segmenter architecture; pointnext_s = BaseSeg with an unconditioned decoder (width 64); pointnext_s_partseg = the official ShapeNetPart BasePartSeg (cfgs/shapenetpart/pointnext-s.yaml, width 32), whose decoder takes the category id from seg_category_ids"}
+      seg_checkpoint: {type: [string, "null"], default: null, description: official openpoints PointNeXt-S segmenter .pth matching seg_model and seg_width; with cls_checkpoint set no pretraining runs}
       cls_checkpoint: {type: [string, "null"], default: null, description: official openpoints ModelNet40 PointNeXt-S .pth}
-      seg_width: {type: [integer, "null"], minimum: 8, default: null, description: segmenter width (local feature size); null = 64 as the paper}
+      seg_width: {type: [integer, "null"], minimum: 8, default: null, description: segmenter width (local feature size); null = seg_model's (64 as the paper; 32 for pointnext_s_partseg)}
       cls_width: {type: [integer, "null"], minimum: 8, default: null, description: classifier width (global feature = 16 x width); null = 64 (1024-d)}
       points_per_pass: {type: integer, minimum: 64, default: 512, description: points per forward pass (training and extraction)}
       epochs: {type: integer, minimum: 1, default: 3, description: pretraining epochs (each model)}
@@ -21,6 +22,11 @@ properties:
       jitter_clip: {type: number, minimum: 0, default: 0.005}
       extract_batch_size: {type: integer, minimum: 1, default: 16}
       threads: {type: integer, minimum: 1, default: 2, description: torch CPU threads}
+      seg_category_ids:
+        type: object
+        additionalProperties: {type: integer, minimum: 0}
+        description: "our category -> ShapeNetPart category index, the part decoder's input (seg_model pointnext_s_partseg only); a given mapping replaces this default whole; an object whose category is missing is an error"
+        default: {airplane: 0, bag: 1, cap: 2, car: 3, chair: 4, earphone: 5, guitar: 6, knife: 7, lamp: 8, laptop: 9, motorbike: 10, mug: 11, pistol: 12, rocket: 13, skateboard: 14, table: 15}
   language:
     type: object
     additionalProperties: false

@@ -3,7 +3,9 @@
 Two official openpoints models (built through ``phygrasp.features._openpoints``):
 - segmentation (``BaseSeg`` = PointNeXt-S encoder + ``PointNextDecoder`` + ``SegHead``), input
   xyz + normal + height (7 channels), width 64; the LOCAL feature is the decoder's 64-d per-point
-  output (before the head);
+  output (before the head). ``seg_model: pointnext_s_partseg`` selects the official ShapeNetPart
+  part segmenter instead (``BasePartSeg``, decoder conditioned on the object's ShapeNetPart
+  category id from ``seg_category_ids``), so that its official checkpoint can be used;
 - classifier (``BaseCls`` = PointNeXt-S encoder + ``ClsHead``), input xyz, width 64; the GLOBAL
   feature is the encoder's pooled output (``forward_cls_feat``; 1024-d at width 64, as the paper).
 
@@ -72,17 +74,41 @@ SEG_MODEL = {
     "decoder_args": {"NAME": "PointNextDecoder"},
     "cls_args": {"NAME": "SegHead", "num_classes": None, "in_channels": None, "norm_args": {"norm": "bn"}},
 }
+# The official ShapeNetPart PointNeXt-S exactly as cfgs/shapenetpart/pointnext-s.yaml builds it, so
+# that its released checkpoint loads: width 32, and a PointNextPartDecoder that concatenates a
+# one-hot of the object's ShapeNetPart category (16 classes, "curvenet" map) to its last stage.
+# Its local feature is the decoder's out_channels = the encoder width: 32-d; the released
+# "PointNeXt-S (C=64)" and "(C=160)" checkpoints (pointnext-s_c64.yaml, the paper's 64-d local
+# feature) need ``seg_width`` 64 / 160. The cfg's ``globals: max,avg`` is left out: openpoints'
+# SegHead ignores that key (its argument is ``global_feat``), and the head is not a feature anyway.
+PARTSEG_MODEL = {
+    "NAME": "BasePartSeg",
+    "encoder_args": _encoder(32, 7, [1, 2, 2, 2, 2], 3, 0.1, 2.5),
+    "decoder_args": {"NAME": "PointNextPartDecoder", "cls_map": "curvenet", "num_classes": 16},
+    "cls_args": {"NAME": "SegHead", "num_classes": None, "in_channels": None, "norm_args": {"norm": "bn"}},
+}
+SEG_MODELS = {"pointnext_s": SEG_MODEL, "pointnext_s_partseg": PARTSEG_MODEL}
 CLS_MODEL = {
     "NAME": "BaseCls",
     "encoder_args": _encoder(64, 3, [1, 2, 2, 2, 2, 1], 2, 0.15, 1.5),
     "cls_args": {"NAME": "ClsHead", "num_classes": None, "mlps": [512, 256], "norm_args": {"norm": "bn1d"}},
 }
 
+# ShapeNetPart's 16 shape categories in their canonical order (openpoints' ShapeNetPart datasets):
+# the index a PointNextPartDecoder's category one-hot was trained with.
+SHAPENETPART_CATEGORY_IDS = {
+    "airplane": 0, "bag": 1, "cap": 2, "car": 3, "chair": 4, "earphone": 5, "guitar": 6, "knife": 7,
+    "lamp": 8, "laptop": 9, "motorbike": 10, "mug": 11, "pistol": 12, "rocket": 13, "skateboard": 14, "table": 15,
+}
+
 DEFAULTS = {
-    "seg_model": SEG_MODEL,
+    "seg_model": "pointnext_s",  # a SEG_MODELS name or an openpoints model dict
     "cls_model": CLS_MODEL,
+    "seg_width": None,
+    "cls_width": None,
     "seg_checkpoint": None,  # official openpoints .pth: skips segmenter pretraining
     "cls_checkpoint": None,  # official openpoints .pth: skips classifier pretraining
+    "seg_category_ids": SHAPENETPART_CATEGORY_IDS,  # our category -> part decoder's category id
     "points_per_pass": 512,
     "epochs": 3,
     "batch_size": 16,
@@ -97,11 +123,15 @@ DEFAULTS = {
 
 
 def resolve_cfg(cfg: dict | None) -> dict:
-    """``cfg`` over ``DEFAULTS``: model dicts are replaced whole when given; ``seg_width`` /
-    ``cls_width``, when given, then set the encoder width (local dim = seg_width, global dim =
-    16 * cls_width)."""
+    """``cfg`` over ``DEFAULTS``: model dicts (and ``seg_category_ids``) are replaced whole when
+    given, a ``seg_model`` name becomes its ``SEG_MODELS`` dict; ``seg_width`` / ``cls_width``,
+    when given, then set the encoder width (local dim = seg_width, global dim = 16 * cls_width)."""
     out = copy.deepcopy(DEFAULTS)
     out.update(copy.deepcopy(cfg or {}))
+    if isinstance(out["seg_model"], str):
+        if out["seg_model"] not in SEG_MODELS:
+            raise ValueError(f"seg_model {out['seg_model']!r}: not one of {sorted(SEG_MODELS)} (or give an openpoints model dict)")
+        out["seg_model"] = copy.deepcopy(SEG_MODELS[out["seg_model"]])
     for kind in ("seg", "cls"):
         if out.get(f"{kind}_width") is not None:
             out[f"{kind}_model"]["encoder_args"]["width"] = int(out[f"{kind}_width"])
@@ -168,9 +198,41 @@ def build_model(model_cfg: dict, num_classes: int) -> torch.nn.Module:
     return openpoints_models().build_model_from_cfg(cfg)
 
 
-def local_features(model: torch.nn.Module, pos: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
-    """The segmenter's per-point decoder features (B, C, P), i.e. its forward without the head."""
+def is_part_segmenter(model: torch.nn.Module) -> bool:
+    """True for openpoints' ``BasePartSeg``, whose decoder also takes each cloud's category id."""
+    return isinstance(model, openpoints_models().segmentation.BasePartSeg)
+
+
+def category_ids(categories: list[str], mapping: dict[str, int], num_classes: int) -> torch.Tensor:
+    """(n, 1) int64 part-decoder category ids of ``categories`` through ``mapping``
+    (``seg_category_ids``); an unmapped category or an id outside the decoder's ``num_classes``
+    is an error, never a silent default."""
+    unmapped = sorted(set(categories) - set(mapping))
+    if unmapped:
+        raise ValueError(f"categories {unmapped} have no id in features.vision.seg_category_ids, which the part "
+                         f"segmenter's decoder needs (map each to a ShapeNetPart category index 0-{num_classes - 1})")
+    outside = sorted({c for c in categories if not 0 <= mapping[c] < num_classes})
+    if outside:
+        raise ValueError(f"features.vision.seg_category_ids: ids of {outside} are outside the part decoder's 0-{num_classes - 1}")
+    return torch.tensor([[mapping[c]] for c in categories], dtype=torch.int64)
+
+
+def seg_input(pos: torch.Tensor, x: torch.Tensor, cat_ids: torch.Tensor | None) -> AttrDict:
+    """A segmenter's forward input; a part segmenter reads its (B, 1) category ids as ``cls``."""
+    data = AttrDict(pos=pos, x=x)
+    if cat_ids is not None:
+        data.cls = cat_ids
+    return data
+
+
+def local_features(model: torch.nn.Module, pos: torch.Tensor, x: torch.Tensor, cat_ids: torch.Tensor | None = None) -> torch.Tensor:
+    """The segmenter's per-point decoder features (B, C, P), i.e. its forward without the head.
+    A part segmenter needs ``cat_ids`` (B, 1) int64 (see ``category_ids``)."""
     p, f = model.encoder.forward_seg_feat(pos, x)
+    if is_part_segmenter(model):
+        if cat_ids is None:
+            raise ValueError("local_features: a part segmenter (BasePartSeg) needs each cloud's category id")
+        return model.decoder(p, f, cat_ids).squeeze(-1)
     return model.decoder(p, f).squeeze(-1)
 
 
@@ -236,6 +298,13 @@ def seg_miou(pred: np.ndarray, gt: np.ndarray, categories: list[str], vocab: lis
     }
 
 
+def _category_rows(data: dict, rows) -> torch.Tensor | None:
+    """Category ids (len(rows), 1) of ``data``'s objects ``rows`` for a part segmenter; None when
+    ``data`` has none (an unconditioned segmenter)."""
+    ids = data.get("category_ids")
+    return None if ids is None else ids[rows]
+
+
 def _train(model, kind: str, data: dict, targets: np.ndarray, cfg: dict, seed: int, log_metric, seg_mask: torch.Tensor | None) -> list[float]:
     """Train ``model`` (``kind`` 'seg' or 'cls') for ``cfg['epochs']``; returns the epoch losses."""
     opt = torch.optim.AdamW(model.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
@@ -260,7 +329,7 @@ def _train(model, kind: str, data: dict, targets: np.ndarray, cfg: dict, seed: i
                 picks.append(sel), xyz.append(a), nrm.append(b)
             pos, seg_x, cls_x = model_inputs(np.concatenate(xyz), np.concatenate(nrm))
             if kind == "seg":
-                logits = model(AttrDict(pos=pos, x=seg_x))
+                logits = model(seg_input(pos, seg_x, _category_rows(data, batch)))
                 logits = logits.masked_fill(~seg_mask[batch], -1e4) if seg_mask is not None else logits
                 y = torch.from_numpy(np.stack([targets[k][s] for k, s in zip(batch, picks)]))
             else:
@@ -298,7 +367,7 @@ def recalibrate_batchnorm(model: torch.nn.Module, kind: str, data: dict, cfg: di
         batch = range(start, min(n, start + cfg["batch_size"]))
         sel = [rng_for(seed, "recalibrate_batchnorm", kind, data["ids"][k]).choice(data["xyz"].shape[1], per_pass, replace=False) for k in batch]
         pos, seg_x, cls_x = model_inputs(np.stack([data["xyz"][k][s] for k, s in zip(batch, sel)]), np.stack([data["normals"][k][s] for k, s in zip(batch, sel)]))
-        model(AttrDict(pos=pos, x=seg_x if kind == "seg" else cls_x))
+        model(seg_input(pos, seg_x, _category_rows(data, list(batch))) if kind == "seg" else AttrDict(pos=pos, x=cls_x))
     for m, momentum in zip(norms, saved):
         m.momentum = momentum
     model.eval()
@@ -315,7 +384,10 @@ def pretrain_vision(clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int
     """Train the segmenter on part labels and the classifier on categories using the TRAIN split
     only, evaluate on the test split, and write ``seg.safetensors``, ``cls.safetensors`` and
     ``vision_config.json`` to ``out_dir``. Models with an official checkpoint are loaded instead
-    of trained. ``labels`` needs object_id, category, split, part_names. Returns the metrics."""
+    of trained, and not scored on the test split: their heads were trained on other labels
+    (ShapeNetPart's 50 parts, ModelNet40's classes), not this part vocabulary or these categories.
+    A part segmenter gets each object's ``seg_category_ids`` id. ``labels`` needs object_id,
+    category, split, part_names. Returns the metrics."""
     from safetensors.torch import save_file
 
     cfg = resolve_cfg(cfg)
@@ -332,12 +404,15 @@ def pretrain_vision(clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int
     test = np.flatnonzero(labels["split"].to_numpy() == "test")
     metrics: dict = {"n_train": int(len(train)), "n_test": int(len(test)), "n_part_labels": len(vocab), "n_categories": len(categories)}
 
-    def subset(idx):
-        return {"ids": [ids[i] for i in idx], "xyz": xyz[idx], "normals": normals[idx]}
-
     with DeterministicTorch(seed, cfg["threads"]):
         seg = build_model(cfg["seg_model"], len(vocab))
         cls = build_model(cfg["cls_model"], len(categories))
+        # also when the segmenter is loaded, not trained: an unmapped category then fails now, not at extraction
+        seg_ids = category_ids(labels["category"].tolist(), cfg["seg_category_ids"], seg.decoder.num_classes) if is_part_segmenter(seg) else None
+
+        def subset(idx):
+            return {"ids": [ids[i] for i in idx], "xyz": xyz[idx], "normals": normals[idx], "category_ids": None if seg_ids is None else seg_ids[idx]}
+
         for kind, model, ckpt, targets in (("seg", seg, cfg["seg_checkpoint"], y_part), ("cls", cls, cfg["cls_checkpoint"], y_cat)):
             if ckpt:
                 load_official(model, ckpt)
@@ -351,7 +426,10 @@ def pretrain_vision(clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int
             metrics.update({f"{kind}_source": "pretrained", f"{kind}_train_s": time.perf_counter() - t0, f"{kind}_loss_first": losses[0] if losses else float("nan"), f"{kind}_loss_last": losses[-1] if losses else float("nan")})
             metrics[f"{kind}_epoch_s"] = metrics[f"{kind}_train_s"] / max(1, cfg["epochs"])
         if len(test):
-            metrics.update(_evaluate(seg, cls, subset(test), y_part[test], y_cat[test], [labels["category"][i] for i in test], vocab, cfg, seed))
+            unscored = [kind for kind in ("seg", "cls") if cfg[f"{kind}_checkpoint"]]
+            for kind in unscored:
+                log.info("test-split %s metrics skipped: its head comes from %s, trained on other labels than this dataset's", kind, cfg[f"{kind}_checkpoint"])
+            metrics.update(_evaluate(None if "seg" in unscored else seg, None if "cls" in unscored else cls, subset(test), y_part[test], y_cat[test], [labels["category"][i] for i in test], vocab, cfg, seed))
     save_file({k: v.contiguous() for k, v in seg.state_dict().items()}, str(out_dir / "seg.safetensors"))
     save_file({k: v.contiguous() for k, v in cls.state_dict().items()}, str(out_dir / "cls.safetensors"))
     meta = {"seg_model": cfg["seg_model"], "cls_model": cfg["cls_model"], "part_vocabulary": vocab, "categories": categories, "points_per_pass": cfg["points_per_pass"], "seed": seed, "metrics": {k: v for k, v in metrics.items() if k != "per_category_miou"}}
@@ -365,18 +443,26 @@ def pretrain_vision(clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int
 
 @torch.no_grad()
 def _evaluate(seg, cls, data: dict, y_part: np.ndarray, y_cat: np.ndarray, categories: list[str], vocab, cfg: dict, seed: int) -> dict:
-    """Test-split part mIoU (category-restricted argmax over every point) and category accuracy."""
-    seg.eval(), cls.eval()
+    """Test-split part mIoU (category-restricted argmax over every point) of ``seg`` and category
+    accuracy of ``cls``; a model given as None is not scored."""
     mask = _category_mask(categories, vocab)
     preds, cat_pred = np.empty_like(y_part), np.empty(len(y_cat), np.int64)
+    for model in (seg, cls):
+        if model is not None:
+            model.eval()
     for k, oid in enumerate(data["ids"]):
         subsets = _subsets(data["xyz"].shape[1], cfg["points_per_pass"], rng_for(seed, "extract_vision", oid))
         pos, seg_x, cls_x = model_inputs(data["xyz"][k][subsets], data["normals"][k][subsets])
-        logits = seg(AttrDict(pos=pos, x=seg_x)).masked_fill(~mask[k : k + 1], -1e4)
-        preds[k, subsets.reshape(-1)] = logits.argmax(1).reshape(-1).numpy()
-        cat_pred[k] = int(cls(AttrDict(pos=pos, x=cls_x)).softmax(-1).mean(0).argmax())
-    out = {f"seg_{k}": v for k, v in seg_miou(preds, y_part, categories, vocab).items()}
-    out["cls_accuracy"] = float(np.mean(cat_pred == y_cat))
+        if seg is not None:
+            logits = seg(seg_input(pos, seg_x, _category_rows(data, [k] * len(subsets)))).masked_fill(~mask[k : k + 1], -1e4)
+            preds[k, subsets.reshape(-1)] = logits.argmax(1).reshape(-1).numpy()
+        if cls is not None:
+            cat_pred[k] = int(cls(AttrDict(pos=pos, x=cls_x)).softmax(-1).mean(0).argmax())
+    out = {}
+    if seg is not None:
+        out.update({f"seg_{k}": v for k, v in seg_miou(preds, y_part, categories, vocab).items()})
+    if cls is not None:
+        out["cls_accuracy"] = float(np.mean(cat_pred == y_cat))
     return out
 
 
@@ -412,12 +498,22 @@ def load_vision(checkpoint_dir: Path | None, cfg: dict) -> tuple[torch.nn.Module
 
 
 @torch.no_grad()
-def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, seed: int = 0) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, seed: int = 0,
+                   categories: dict[str, str] | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """Per-object features: global (n, D_g) float32, local (n, P, C_local) float16, object_ids.
+    C_local is the segmenter decoder's out_channels (its encoder width: 64 for ``pointnext_s``,
+    32 for ``pointnext_s_partseg``, or ``seg_width``). A part segmenter needs ``categories``
+    (object_id -> category, mapped through ``seg_category_ids``); others ignore it.
     Deterministic: the point subsets are keyed on (seed, object_id)."""
     cfg = resolve_cfg(cfg)
     seg, cls, meta = load_vision(checkpoint_dir, cfg)
     ids, xyz, normals, _ = clouds_arrays(clouds)
+    seg_ids = None
+    if is_part_segmenter(seg):
+        unknown = [oid for oid in ids if oid not in (categories or {})]
+        if unknown:
+            raise ValueError(f"extract_vision: the part segmenter needs each object's category; none given for {unknown[:5]} (+{max(0, len(unknown) - 5)})")
+        seg_ids = category_ids([categories[oid] for oid in ids], cfg["seg_category_ids"], seg.decoder.num_classes)
     per_pass = int(meta["points_per_pass"])
     glob, local = [], np.empty((len(ids), xyz.shape[1], seg.decoder.out_channels), np.float16)
     with DeterministicTorch(seed, cfg["threads"]):
@@ -427,7 +523,8 @@ def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, see
             sel_xyz = np.concatenate([xyz[s + k][sub] for k, sub in enumerate(subsets)])
             sel_nrm = np.concatenate([normals[s + k][sub] for k, sub in enumerate(subsets)])
             pos, seg_x, cls_x = model_inputs(sel_xyz, sel_nrm)
-            f_loc = local_features(seg, pos, seg_x).transpose(1, 2).numpy()  # (passes, per_pass, C)
+            pass_ids = None if seg_ids is None else torch.cat([seg_ids[s + k].expand(len(sub), 1) for k, sub in enumerate(subsets)])
+            f_loc = local_features(seg, pos, seg_x, pass_ids).transpose(1, 2).numpy()  # (passes, per_pass, C)
             f_glob = global_features(cls, pos, cls_x).numpy()
             row = 0
             for k, sub in enumerate(subsets):
