@@ -68,6 +68,9 @@ language:
 
 features:
   vision:
+    # up axis the networks expect: z for our own pretrained models; y with official openpoints
+    # checkpoints (seg_checkpoint / cls_checkpoint), which were trained on y-up clouds
+    input_up_axis: z
     # ShapeNetPart index of each object category: the decoder input of seg_model pointnext_s_partseg
     seg_category_ids: {airplane: 0, bag: 1, cap: 2, car: 3, chair: 4, earphone: 5, guitar: 6, knife: 7, lamp: 8,
                        laptop: 9, motorbike: 10, mug: 11, pistol: 12, rocket: 13, skateboard: 14, table: 15}

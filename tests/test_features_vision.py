@@ -4,12 +4,15 @@ import copy
 import json
 
 import numpy as np
+import pyarrow as pa
 import pytest
 import torch
+from vision_checkpoints import official_checkpoints
 
 from phygrasp.features import probe, vision
 from phygrasp.features._openpoints import AttrDict
 from phygrasp.features.toyshapes import make_objects
+from phygrasp.objects.partnet import Y_UP_TO_Z_UP
 
 
 def _small(model_cfg, width=16):
@@ -41,7 +44,7 @@ def test_default_models_forward_on_cpu_with_paper_sizes():
     cls = vision.build_model(vision.CLS_MODEL, 4).eval()
     xyz = np.random.default_rng(0).normal(size=(2, 512, 3)).astype(np.float32)
     normals = xyz / np.linalg.norm(xyz, axis=-1, keepdims=True)
-    pos, seg_x, cls_x = vision.model_inputs(xyz, normals)
+    pos, seg_x, cls_x = vision.model_inputs(xyz, normals, "z")
     assert seg_x.shape == (2, 7, 512) and cls_x.shape == (2, 3, 512)
     with torch.no_grad():
         assert vision.local_features(seg, pos, seg_x).shape == (2, 64, 512)
@@ -52,12 +55,37 @@ def test_default_models_forward_on_cpu_with_paper_sizes():
 
 def test_inputs_are_normalised_with_height():
     xyz = np.random.default_rng(1).uniform(0, 0.2, size=(3, 100, 3)).astype(np.float32) + 5.0
-    pos, seg_x, _ = vision.model_inputs(xyz, np.zeros_like(xyz))
+    pos, seg_x, _ = vision.model_inputs(xyz, np.zeros_like(xyz), "z")
     np.testing.assert_allclose(pos.mean(1).numpy(), 0, atol=1e-5)
     np.testing.assert_allclose(pos.norm(dim=-1).amax(1).numpy(), 1, atol=1e-5)
     height = seg_x[:, 6].numpy()
     np.testing.assert_allclose(height.min(1), 0, atol=1e-6)
     np.testing.assert_allclose(height, pos[..., 2].numpy() - pos[..., 2].numpy().min(1, keepdims=True), atol=1e-6)
+
+
+def test_y_up_inputs_are_the_z_up_cloud_rotated_back_by_the_reader():
+    """``input_up_axis: y`` (official checkpoints): a z-up cloud reaches the network as the y-up
+    cloud the PartNet reader rotated it from, normals included, with the height taken from y."""
+    rng = np.random.default_rng(2)
+    xyz = rng.uniform(-0.1, 0.1, size=(2, 200, 3)).astype(np.float32) * [1.0, 2.0, 3.0] + [0.0, 0.0, 5.0]
+    normals = rng.normal(size=xyz.shape).astype(np.float32)
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    y_up, y_up_normals = xyz @ Y_UP_TO_Z_UP, normals @ Y_UP_TO_Z_UP  # rows: v_yup = R^T v_zup, the reader's inverse
+    np.testing.assert_allclose(y_up @ Y_UP_TO_Z_UP.T, xyz, atol=1e-6)  # the reader maps it back to our cloud
+    pos, seg_x, cls_x = vision.model_inputs(xyz, normals, "y")
+    ref_pos, ref_seg_x, ref_cls_x = vision.model_inputs(y_up, y_up_normals, "z")
+    np.testing.assert_allclose(pos.numpy(), ref_pos.numpy(), atol=1e-6)
+    np.testing.assert_allclose(cls_x.numpy(), ref_cls_x.numpy(), atol=1e-6)
+    np.testing.assert_allclose(seg_x[:, :6].numpy(), ref_seg_x[:, :6].numpy(), atol=1e-6)  # xyz and normals
+    y = pos[..., 1].numpy()
+    np.testing.assert_allclose(seg_x[:, 6].numpy(), y - y.min(1, keepdims=True), atol=1e-6)
+    # our up (+z) is the network's up (+y): the height is the same as z-up inputs', the frame is not
+    _, z_seg_x, _ = vision.model_inputs(xyz, normals, "z")
+    np.testing.assert_allclose(seg_x[:, 6].numpy(), z_seg_x[:, 6].numpy(), atol=1e-6)
+    up = vision.model_inputs(xyz, np.broadcast_to(np.float32([0, 0, 1]), xyz.shape), "y")[1][:, 3:6].numpy()
+    np.testing.assert_allclose(up, np.broadcast_to(np.float32([[0], [1], [0]]), up.shape), atol=1e-7)  # a +z normal becomes +y
+    with pytest.raises(ValueError, match="input_up_axis 'x'"):
+        vision.resolve_cfg({"input_up_axis": "x"})
 
 
 def test_pretraining_drives_losses_down_and_writes_safetensors(trained):
@@ -83,8 +111,6 @@ def test_pretraining_uses_only_the_train_split(toy, tmp_path):
     xyz = clouds.column("xyz").to_pylist()
     for i in test_rows:
         xyz[i] = (np.asarray(xyz[i]) * 1.5).tolist()
-    import pyarrow as pa
-
     changed = clouds.set_column(clouds.schema.get_field_index("xyz"), "xyz", pa.array(xyz, clouds.schema.field("xyz").type))
     b = vision.pretrain_vision(changed, labels, cfg, seed=1, out_dir=tmp_path / "b")
     from safetensors.torch import load_file
@@ -116,6 +142,37 @@ def test_extract_vision_shapes_determinism_and_parquet(trained, toy, tmp_path):
     assert rid == ids
     np.testing.assert_array_equal(rg, g1)
     np.testing.assert_array_equal(rl, l1)
+
+
+def _rotated(clouds: pa.Table, rotation: np.ndarray) -> pa.Table:
+    """``clouds`` with every point and normal (row vectors) multiplied by ``rotation``."""
+    _, xyz, normals, _ = vision.clouds_arrays(clouds)
+    for name, values in (("xyz", xyz), ("normals", normals)):
+        column = pa.array((values @ rotation).astype(np.float32).tolist(), clouds.schema.field(name).type)
+        clouds = clouds.set_column(clouds.schema.get_field_index(name), name, column)
+    return clouds
+
+
+def _spy_up_axes(monkeypatch) -> list[str]:
+    """The ``up_axis`` of every ``model_inputs`` call from now on."""
+    axes, model_inputs = [], vision.model_inputs
+    monkeypatch.setattr(vision, "model_inputs", lambda xyz, normals, up_axis: axes.append(up_axis) or model_inputs(xyz, normals, up_axis))
+    return axes
+
+
+def test_extraction_with_official_checkpoints_sees_y_up_clouds(toy, tmp_path, monkeypatch):
+    clouds, _ = toy
+    cfg = official_checkpoints(SMALL, tmp_path)
+    some = clouds.slice(0, 2)
+    axes = _spy_up_axes(monkeypatch)
+    g, loc, _ = vision.extract_vision(some, None, {**cfg, "input_up_axis": "y"})
+    assert axes and set(axes) == {"y"}
+    # the classifier (xyz only) sees exactly the y-up clouds; the segmenter's height differs from
+    # their z-up reading (it is taken from y), so its features have no such reference
+    g_ref, loc_ref, _ = vision.extract_vision(_rotated(some, Y_UP_TO_Z_UP), None, cfg)
+    np.testing.assert_array_equal(g, g_ref)
+    g_z, _, _ = vision.extract_vision(some, None, cfg)
+    assert not np.allclose(g, g_z, atol=1e-3)
 
 
 def test_official_checkpoint_loading(tmp_path):
@@ -179,7 +236,7 @@ def test_batchnorm_recalibration_matches_batch_statistics(toy):
     data = {"ids": ids, "xyz": xyz, "normals": normals}
     vision.recalibrate_batchnorm(cls, "cls", data, cfg, seed=0)
     sel = [vision.rng_for(0, "recalibrate_batchnorm", "cls", i).choice(xyz.shape[1], cfg["points_per_pass"], replace=False) for i in ids]
-    pos, _, cls_x = vision.model_inputs(np.stack([xyz[k][s] for k, s in enumerate(sel)]), np.stack([normals[k][s] for k, s in enumerate(sel)]))
+    pos, _, cls_x = vision.model_inputs(np.stack([xyz[k][s] for k, s in enumerate(sel)]), np.stack([normals[k][s] for k, s in enumerate(sel)]), "z")
     with torch.no_grad():
         cls.eval()
         ev = vision.global_features(cls, pos, cls_x)
@@ -194,22 +251,9 @@ def test_batchnorm_recalibration_matches_batch_statistics(toy):
 PARTSEG = {**SMALL, "seg_model": "pointnext_s_partseg"}  # width 16 through SMALL's seg_width
 
 
-def _official_checkpoints(cfg, out):
-    """Random-weight official-format checkpoints ({"model": state_dict} .pth, ShapeNetPart's 50-part
-    and ModelNet40's 40-class heads) of ``cfg``'s models; returns ``cfg`` pointing at them."""
-    resolved = vision.resolve_cfg(cfg)
-    torch.manual_seed(2)
-    paths = {}
-    for kind, n_classes in (("seg", 50), ("cls", 40)):
-        model = vision.build_model(resolved[f"{kind}_model"], n_classes)
-        torch.save({"model": model.state_dict()}, out / f"{kind}.pth")
-        paths[f"{kind}_checkpoint"] = str(out / f"{kind}.pth")
-    return {**cfg, **paths}
-
-
 @pytest.fixture(scope="module")
 def partseg_official(tmp_path_factory):
-    return _official_checkpoints(PARTSEG, tmp_path_factory.mktemp("partseg"))
+    return official_checkpoints(PARTSEG, tmp_path_factory.mktemp("partseg"))
 
 
 def test_partseg_model_is_the_official_shapenetpart_architecture():
@@ -262,7 +306,7 @@ def test_partseg_needs_a_mapped_category_for_every_object(toy, partseg_official)
 def test_mismatched_segmenter_checkpoints_fail_clearly(toy, tmp_path, partseg_official):
     clouds, labels = toy
     cats = {oid: "lamp" for oid in labels["object_id"]}
-    base = _official_checkpoints(SMALL, tmp_path)
+    base = official_checkpoints(SMALL, tmp_path)
     for cfg in ({**partseg_official, "seg_model": "pointnext_s"},  # a part-seg checkpoint as BaseSeg
                 {**base, "seg_model": "pointnext_s_partseg"},  # a BaseSeg checkpoint as part-seg
                 {**partseg_official, "seg_width": 32}):  # another width
@@ -280,14 +324,28 @@ def test_pretraining_a_partseg_model_feeds_it_the_categories(toy, tmp_path):
     assert loc.shape == (2, 256, 16) and np.isfinite(loc.astype(np.float32)).all()
 
 
-def test_pretraining_with_a_seg_checkpoint_skips_its_mIoU(toy, tmp_path, partseg_official, caplog):
-    """Its head knows ShapeNetPart's 50 parts, not our vocabulary: scoring it would be meaningless."""
+def test_pretraining_with_a_seg_checkpoint_skips_its_mIoU_and_records_the_up_axis(toy, tmp_path, partseg_official, caplog, monkeypatch):
+    """Its head knows ShapeNetPart's 50 parts, not our vocabulary: scoring it would be meaningless.
+    The folder records ``input_up_axis: y``, and extraction from it uses that, whatever its cfg says."""
     clouds, labels = toy
-    cfg = {**partseg_official, "cls_checkpoint": None, "epochs": 1, "seg_category_ids": {"bottle": 0, "hammer": 1, "lamp": 2, "table": 3}}
+    cat_ids = {"bottle": 0, "hammer": 1, "lamp": 2, "table": 3}
+    cfg = {**partseg_official, "cls_checkpoint": None, "epochs": 1, "seg_category_ids": cat_ids, "input_up_axis": "y"}
+    axes = _spy_up_axes(monkeypatch)
     with caplog.at_level("INFO", logger="phygrasp.features.vision"):
         metrics = vision.pretrain_vision(clouds, labels, cfg, seed=0, out_dir=tmp_path)
+    n_train_calls = 2 + 2 + 4  # training batches, BatchNorm recalibration batches, test objects
+    assert axes == ["y"] * n_train_calls  # the classifier trained and was scored on y-up inputs
     assert metrics["seg_source"] == cfg["seg_checkpoint"] and "seg_cat_miou" not in metrics
     assert 0 <= metrics["cls_accuracy"] <= 1 and metrics["cls_source"] == "pretrained"
     assert "test-split seg metrics skipped" in caplog.text
+    meta = json.loads((tmp_path / "vision_config.json").read_text())
+    assert meta["input_up_axis"] == "y"
+    axes.clear()
+    extract_cfg = {**PARTSEG, "seg_category_ids": cat_ids}  # input_up_axis z (default): the folder's y wins
+    vision.extract_vision(clouds.slice(0, 2), tmp_path, extract_cfg, categories=dict(zip(labels["object_id"], labels["category"])))
+    assert axes and set(axes) == {"y"}
+    del meta["input_up_axis"]
+    (tmp_path / "vision_config.json").write_text(json.dumps(meta))
+    assert vision.vision_meta(tmp_path, {"input_up_axis": "y"})["input_up_axis"] == "z"  # a folder from before the key: z-up
     with pytest.raises(ValueError, match=r"\['bottle', 'hammer'\]"):  # before any training
         vision.pretrain_vision(clouds, labels, {**cfg, "seg_category_ids": vision.SHAPENETPART_CATEGORY_IDS}, seed=0, out_dir=tmp_path)

@@ -11,7 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+import yaml
 from trained_results import make_trained_results
+from vision_checkpoints import official_checkpoints
 
 from phygrasp.gripper import Gripper
 from phygrasp.predict import load_geometry, object_cloud, pca_normals, to_object_frame
@@ -78,6 +80,30 @@ def test_missing_model_is_a_clean_error(tmp_path, capsys):
     trimesh.creation.box(extents=(0.05, 0.05, 0.05)).export(path)
     assert main(["predict", str(path), "--text", "grasp it", "--results", str(tmp_path / "nothing"), "--out", str(tmp_path / "out")]) == 2
     assert "no trained bridge network" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_part_segmenter_needs_the_category(results, tmp_path, capsys):
+    """With official part-segmenter checkpoints configured (no vision_model folder), no
+    --category is a clean error naming the option; a given one reaches the segmenter's mapping."""
+    from phygrasp.cli import main
+
+    official = tmp_path / "official"
+    official.mkdir()
+    vision = official_checkpoints({"seg_model": "pointnext_s_partseg", "seg_width": 16, "cls_width": 16}, official)
+    config = tmp_path / "config.yaml"
+    config.write_text(yaml.safe_dump({"features": {"vision": vision}}))
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "models").symlink_to(results / "models")  # the trained bridge network, no vision_model
+    path = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(0.05, 0.05, 0.05)).export(path)
+    args = ["predict", str(path), "--text", "grasp it", "--results", str(tmp_path / "results"), "--config", str(config),
+            "--out", str(tmp_path / "out")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "error: the vision segmenter is a part segmenter" in err and "--category" in err
+    assert main([*args, "--category", "banana"]) == 2  # passed on as the object's category: banana has no ShapeNetPart id
+    assert "categories ['banana'] have no id in features.vision.seg_category_ids" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 

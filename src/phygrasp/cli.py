@@ -23,6 +23,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("predict"), help="output folder for grasps.json and affordance.png (default: predict)")
     p.add_argument("--units", choices=("m", "mm", "auto"), default="auto", help="file units; auto = mm when the bounding-box diagonal exceeds 5")
     p.add_argument("--up", choices=("z", "y"), default="z", help="the file's up axis (default: z)")
+    p.add_argument("--category", help="the object's category (a features.vision.seg_category_ids key, e.g. mug): required by a "
+                   "part segmenter (seg_model pointnext_s_partseg), whose decoder is conditioned on it; unused otherwise")
     p.add_argument("--config", type=Path, help="workflow config.yaml: gripper, inference, features.vision and features.language are taken from it")
     p.add_argument("--language-model", help="local LM the features were made with (default: the config's, else bundled SmolLM2)")
     p.add_argument("--checkpoint", choices=("best", "last"), help="bridge checkpoint (default: the config's inference.checkpoint, best)")
@@ -57,7 +59,7 @@ def _predict(args: argparse.Namespace) -> int:
     result = predict(args.object, args.text, args.results, args.variant, args.units, args.up, args.n_points,
                      Gripper.from_config(cfg.get("gripper", {})), inference, vision,
                      args.language_model or language.get("model_path"), language.get("layer"),
-                     args.seed if args.seed is not None else int(cfg.get("seed", 0)), args.device)
+                     args.seed if args.seed is not None else int(cfg.get("seed", 0)), args.device, args.category)
     json_path, png_path = write_prediction(result, args.out)
     for pair in result["pairs"]:
         print(f"#{pair['rank'] + 1}  score {pair['score']:.3f}  width {pair['width'] * 1000:.1f} mm  "

@@ -159,18 +159,20 @@ def bridge_inputs(xyz: np.ndarray, normals: np.ndarray, global_feat: np.ndarray,
 def predict(path: Path, text: str, results: Path = Path("results"), variant: str = "full", units: str = "auto", up: str = "z",
             n_points: int | None = None, gripper: Gripper | None = None, inference: dict | None = None,
             vision: dict | None = None, language_model: str | None = None, layer: int | None = None,
-            seed: int = 0, device: str = "cpu") -> dict:
+            seed: int = 0, device: str = "cpu", category: str | None = None) -> dict:
     """Ranked grasp pairs for the object in ``path`` and the instruction ``text``.
 
     ``results``: the workflow's results folder (``features/vision_model``, ``features/language``,
     ``models/<variant>``). ``vision``: the features.vision config (only needed for official
-    checkpoints, when there is no ``features/vision_model``). Returns a JSON-able dict: ``pairs``
+    checkpoints, when there is no ``features/vision_model``). ``category``: the object's category,
+    which a part segmenter (``seg_model: pointnext_s_partseg``) is conditioned on through
+    ``seg_category_ids`` and so requires; other segmenters ignore it. Returns a JSON-able dict: ``pairs``
     (rank, p1, p2, n1, n2 in the file's frame and units, width in m, score, match_prob,
     affordance), the cloud (``xyz`` in the file's frame, ``affordance``) and provenance."""
     import torch
 
     from phygrasp.features.language import extract_language, neutral_feature
-    from phygrasp.features.vision import extract_vision
+    from phygrasp.features.vision import extract_vision, is_part_segmenter, vision_meta
     from phygrasp.network.inference import predict_pairs
     from phygrasp.network.checkpoint import read_meta
     from phygrasp.schemas import CLOUDS
@@ -183,6 +185,12 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
         raise FileNotFoundError(f"{checkpoint}: no trained bridge network (run the workflow's train_bridge for {variant!r})")
     dims = read_meta(checkpoint)["dims"]
 
+    vision_dir = results / "features" / "vision_model"
+    vision_source = vision_dir if vision_dir.is_dir() else None
+    if category is None and is_part_segmenter(vision_meta(vision_source, vision or {})["seg_model"]):
+        raise ValueError("the vision segmenter is a part segmenter (seg_model pointnext_s_partseg), conditioned on the object's "
+                         "category: give the category (--category, a key of features.vision.seg_category_ids)")
+
     geom = load_geometry(path)
     transform, scale = to_object_frame(geom.vertices, units, up)
     n_points = n_points or trained_n_points(results)
@@ -190,8 +198,8 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
     object_id = f"predict-{geom.digest}"
     clouds = pa.Table.from_pydict({"object_id": [object_id], "xyz": [xyz.astype(np.float32).tolist()],
                                    "normals": [normals.astype(np.float32).tolist()], "part_index": [np.zeros(n_points, np.int16).tolist()]}, schema=CLOUDS)
-    vision_dir = results / "features" / "vision_model"
-    global_feat, local_feat, _ = extract_vision(clouds, vision_dir if vision_dir.is_dir() else None, vision or {}, seed)
+    global_feat, local_feat, _ = extract_vision(clouds, vision_source, vision or {}, seed,
+                                                categories=None if category is None else {object_id: category})
 
     with torch.inference_mode():
         lm, tokenizer, layer = language_setup(results, language_model, layer)
@@ -214,7 +222,7 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
     if len(ranked) < inference.get("top_k", 5):
         log.warning("only %d admissible pairs", len(ranked))
     return {
-        "input": str(path), "text": text, "variant": variant, "checkpoint": str(checkpoint), "language_layer": int(layer),
+        "input": str(path), "text": text, "category": category, "variant": variant, "checkpoint": str(checkpoint), "language_layer": int(layer),
         "units_scale_to_m": scale, "up": up, "to_object_frame": transform.tolist(), "n_points": n_points,
         "pairs": ranked,
         "xyz": back(xyz), "affordance": np.asarray(maps.column("affordance")[0].values, np.float64).tolist(),

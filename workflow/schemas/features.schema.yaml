@@ -12,6 +12,7 @@ properties:
       cls_checkpoint: {type: [string, "null"], default: null, description: official openpoints ModelNet40 PointNeXt-S .pth}
       seg_width: {type: [integer, "null"], minimum: 8, default: null, description: segmenter width (local feature size); null = seg_model's (64 as the paper; 32 for pointnext_s_partseg)}
       cls_width: {type: [integer, "null"], minimum: 8, default: null, description: classifier width (global feature = 16 x width); null = 64 (1024-d)}
+      input_up_axis: {type: string, enum: [z, y], default: z, description: "the up axis the networks expect (our clouds are z-up); z = our own pretrained models; y = openpoints' official ShapeNetPart / ModelNet40 checkpoints, trained y-up: clouds and normals are rotated to y-up (the inverse of the PartNet reader's rotation) and the height channel comes from y. pretrain_vision records it; extraction from its folder uses the recorded axis"}
       points_per_pass: {type: integer, minimum: 64, default: 512, description: points per forward pass (training and extraction)}
       epochs: {type: integer, minimum: 1, default: 3, description: pretraining epochs (each model)}
       batch_size: {type: integer, minimum: 1, default: 16}

@@ -55,9 +55,11 @@ def scenario_params(config: dict) -> dict:
     }
 
 
-def phygrasp_predictions(instances: pa.Table, texts: dict[str, str], clouds: pa.Table, results_dir: Path,
-                         params: dict, seed: int) -> pa.Table:
-    """PREDICTIONS of the trained full bridge network for every scenario instance with its sentence."""
+def phygrasp_predictions(instances: pa.Table, texts: dict[str, str], clouds: pa.Table, categories: dict[str, str],
+                         results_dir: Path, params: dict, seed: int) -> pa.Table:
+    """PREDICTIONS of the trained full bridge network for every scenario instance with its sentence.
+    ``categories`` (object_id -> category) conditions a part segmenter, whose
+    ``features.vision.seg_category_ids`` must then map banana, hammer and pill_bottle."""
     import torch
 
     from phygrasp.features.language import extract_language
@@ -71,7 +73,7 @@ def phygrasp_predictions(instances: pa.Table, texts: dict[str, str], clouds: pa.
     dims = read_meta(model_dir / f"{params['inference']['checkpoint']}.safetensors")["dims"]
     vision_dir = results_dir / "features" / "vision_model"
     global_feat, local_feat, object_ids = extract_vision(clouds, vision_dir if vision_dir.is_dir() else None,
-                                                         params["features"]["vision"], seed)
+                                                         params["features"]["vision"], seed, categories=categories)
     _, xyz, normals, _ = clouds_arrays(clouds)
     row = {oid: k for k, oid in enumerate(object_ids)}
     iids = instances.column("instance_id").to_pylist()
@@ -130,7 +132,8 @@ def run_scenarios(work_dir: Path, results_dir: Path, params: dict, seed: int, n_
     lap("physics_blind")
     cgn, cgn_info = methods.contact_graspnet(instances, objects, objects_dir, gripper, seed, params["contact_graspnet"])
     lap("contact_graspnet")
-    predictions = phygrasp_predictions(instances, texts, clouds, results_dir, params, seed)
+    categories = dict(zip(objects.column("object_id").to_pylist(), objects.column("category").to_pylist()))
+    predictions = phygrasp_predictions(instances, texts, clouds, categories, results_dir, params, seed)
     lap("phygrasp")
     pairs = {"analytical": methods.analytical(grasps, seed), "physics_blind": blind, "contact_graspnet": cgn,
              "phygrasp": methods.from_predictions(predictions)}

@@ -16,7 +16,11 @@ pairs (like ShapeNetPart's 50 labels), the classifier on object categories. Offi
 replace that training.
 
 Input normalisation (both models, as openpoints' PointCloudCenterAndNormalize): centre on the
-mean, scale to a unit max radius; height = z - min z of the normalised cloud (z is up here).
+mean, scale to a unit max radius; height = up coordinate - its min in the normalised cloud. Our
+clouds are z-up; ``input_up_axis: y`` first rotates them (and their normals) to y-up by the inverse
+of the PartNet reader's y-up -> z-up rotation and takes the height from y, as openpoints' official
+ShapeNetPart / ModelNet40 checkpoints were trained. ``pretrain_vision`` records the axis in
+``vision_config.json`` and extraction from that folder uses the recorded one.
 Every forward pass sees ``points_per_pass`` points. Extraction splits each cloud into disjoint
 random subsets of that size (the last padded with repeats) so every point gets a local feature at
 the density the network was trained on; the global feature is the mean of the subsets' pooled
@@ -40,6 +44,7 @@ import torch.nn.functional as F
 
 from phygrasp.determinism import DeterministicTorch
 from phygrasp.features._openpoints import AttrDict, openpoints_models
+from phygrasp.objects.partnet import Y_UP_TO_Z_UP
 from phygrasp.rng import rng_for
 
 log = logging.getLogger(__name__)
@@ -101,6 +106,11 @@ SHAPENETPART_CATEGORY_IDS = {
     "lamp": 8, "laptop": 9, "motorbike": 10, "mug": 11, "pistol": 12, "rocket": 13, "skateboard": 14, "table": 15,
 }
 
+# input_up_axis -> (rotation applied to our z-up row vectors, index of the up coordinate). Row
+# vectors: the reader maps v_zup = v_yup @ Y_UP_TO_Z_UP.T, so v_yup = v_zup @ Y_UP_TO_Z_UP.
+# float32 so that the identity leaves "z" inputs bit-identical to unrotated ones.
+INPUT_FRAMES = {"z": (np.eye(3, dtype=np.float32), 2), "y": (Y_UP_TO_Z_UP.astype(np.float32), 1)}
+
 DEFAULTS = {
     "seg_model": "pointnext_s",  # a SEG_MODELS name or an openpoints model dict
     "cls_model": CLS_MODEL,
@@ -109,6 +119,7 @@ DEFAULTS = {
     "seg_checkpoint": None,  # official openpoints .pth: skips segmenter pretraining
     "cls_checkpoint": None,  # official openpoints .pth: skips classifier pretraining
     "seg_category_ids": SHAPENETPART_CATEGORY_IDS,  # our category -> part decoder's category id
+    "input_up_axis": "z",  # an INPUT_FRAMES key: "y" for official (y-up trained) checkpoints
     "points_per_pass": 512,
     "epochs": 3,
     "batch_size": 16,
@@ -132,6 +143,8 @@ def resolve_cfg(cfg: dict | None) -> dict:
         if out["seg_model"] not in SEG_MODELS:
             raise ValueError(f"seg_model {out['seg_model']!r}: not one of {sorted(SEG_MODELS)} (or give an openpoints model dict)")
         out["seg_model"] = copy.deepcopy(SEG_MODELS[out["seg_model"]])
+    if out["input_up_axis"] not in INPUT_FRAMES:
+        raise ValueError(f"input_up_axis {out['input_up_axis']!r}: not one of {sorted(INPUT_FRAMES)}")
     for kind in ("seg", "cls"):
         if out.get(f"{kind}_width") is not None:
             out[f"{kind}_model"]["encoder_args"]["width"] = int(out[f"{kind}_width"])
@@ -162,11 +175,13 @@ def normalise(xyz: np.ndarray) -> np.ndarray:
     return (centred / np.maximum(radius, 1e-9)).astype(np.float32)
 
 
-def model_inputs(xyz: np.ndarray, normals: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """pos (B, P, 3), segmenter features (B, 7, P) = xyz, normal, height, classifier features (B, 3, P)."""
-    pos = normalise(xyz)
-    height = pos[..., 2:3] - pos[..., 2:3].min(axis=-2, keepdims=True)
-    seg_x = np.concatenate([pos, normals.astype(np.float32), height], axis=-1)
+def model_inputs(xyz: np.ndarray, normals: np.ndarray, up_axis: str) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """pos (B, P, 3), segmenter features (B, 7, P) = xyz, normal, height, classifier features
+    (B, 3, P) of z-up clouds, in the frame of ``up_axis`` (an ``INPUT_FRAMES`` key)."""
+    rotation, up = INPUT_FRAMES[up_axis]
+    pos = normalise(xyz @ rotation)
+    height = pos[..., up : up + 1] - pos[..., up : up + 1].min(axis=-2, keepdims=True)
+    seg_x = np.concatenate([pos, (normals @ rotation).astype(np.float32), height], axis=-1)
     pos_t = torch.from_numpy(np.ascontiguousarray(pos))
     return pos_t, torch.from_numpy(np.ascontiguousarray(seg_x.transpose(0, 2, 1))), pos_t.transpose(1, 2).contiguous()
 
@@ -198,9 +213,12 @@ def build_model(model_cfg: dict, num_classes: int) -> torch.nn.Module:
     return openpoints_models().build_model_from_cfg(cfg)
 
 
-def is_part_segmenter(model: torch.nn.Module) -> bool:
-    """True for openpoints' ``BasePartSeg``, whose decoder also takes each cloud's category id."""
-    return isinstance(model, openpoints_models().segmentation.BasePartSeg)
+def is_part_segmenter(model: torch.nn.Module | dict) -> bool:
+    """True for openpoints' ``BasePartSeg``, whose decoder also takes each cloud's category id: a
+    built model, or an openpoints model dict naming it (to know before anything is loaded)."""
+    models = openpoints_models()
+    model_class = models.build.MODELS.get(model["NAME"]) if isinstance(model, dict) else type(model)
+    return model_class is not None and issubclass(model_class, models.segmentation.BasePartSeg)
 
 
 def category_ids(categories: list[str], mapping: dict[str, int], num_classes: int) -> torch.Tensor:
@@ -327,7 +345,7 @@ def _train(model, kind: str, data: dict, targets: np.ndarray, cfg: dict, seed: i
                 sel = rng.choice(data["xyz"].shape[1], per_pass, replace=False)
                 a, b = _augment(data["xyz"][k : k + 1, sel], data["normals"][k : k + 1, sel], rng, cfg)
                 picks.append(sel), xyz.append(a), nrm.append(b)
-            pos, seg_x, cls_x = model_inputs(np.concatenate(xyz), np.concatenate(nrm))
+            pos, seg_x, cls_x = model_inputs(np.concatenate(xyz), np.concatenate(nrm), cfg["input_up_axis"])
             if kind == "seg":
                 logits = model(seg_input(pos, seg_x, _category_rows(data, batch)))
                 logits = logits.masked_fill(~seg_mask[batch], -1e4) if seg_mask is not None else logits
@@ -366,7 +384,8 @@ def recalibrate_batchnorm(model: torch.nn.Module, kind: str, data: dict, cfg: di
     for start in range(0, n, cfg["batch_size"]):
         batch = range(start, min(n, start + cfg["batch_size"]))
         sel = [rng_for(seed, "recalibrate_batchnorm", kind, data["ids"][k]).choice(data["xyz"].shape[1], per_pass, replace=False) for k in batch]
-        pos, seg_x, cls_x = model_inputs(np.stack([data["xyz"][k][s] for k, s in zip(batch, sel)]), np.stack([data["normals"][k][s] for k, s in zip(batch, sel)]))
+        pos, seg_x, cls_x = model_inputs(np.stack([data["xyz"][k][s] for k, s in zip(batch, sel)]), np.stack([data["normals"][k][s] for k, s in zip(batch, sel)]),
+                                         cfg["input_up_axis"])
         model(seg_input(pos, seg_x, _category_rows(data, list(batch))) if kind == "seg" else AttrDict(pos=pos, x=cls_x))
     for m, momentum in zip(norms, saved):
         m.momentum = momentum
@@ -432,7 +451,7 @@ def pretrain_vision(clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int
             metrics.update(_evaluate(None if "seg" in unscored else seg, None if "cls" in unscored else cls, subset(test), y_part[test], y_cat[test], [labels["category"][i] for i in test], vocab, cfg, seed))
     save_file({k: v.contiguous() for k, v in seg.state_dict().items()}, str(out_dir / "seg.safetensors"))
     save_file({k: v.contiguous() for k, v in cls.state_dict().items()}, str(out_dir / "cls.safetensors"))
-    meta = {"seg_model": cfg["seg_model"], "cls_model": cfg["cls_model"], "part_vocabulary": vocab, "categories": categories, "points_per_pass": cfg["points_per_pass"], "seed": seed, "metrics": {k: v for k, v in metrics.items() if k != "per_category_miou"}}
+    meta = {"seg_model": cfg["seg_model"], "cls_model": cfg["cls_model"], "part_vocabulary": vocab, "categories": categories, "points_per_pass": cfg["points_per_pass"], "input_up_axis": cfg["input_up_axis"], "seed": seed, "metrics": {k: v for k, v in metrics.items() if k != "per_category_miou"}}
     (out_dir / "vision_config.json").write_text(json.dumps(meta, indent=1))
     if log_metric is not None:
         for key in ("seg_cat_miou", "seg_ins_miou", "cls_accuracy"):
@@ -452,7 +471,7 @@ def _evaluate(seg, cls, data: dict, y_part: np.ndarray, y_cat: np.ndarray, categ
             model.eval()
     for k, oid in enumerate(data["ids"]):
         subsets = _subsets(data["xyz"].shape[1], cfg["points_per_pass"], rng_for(seed, "extract_vision", oid))
-        pos, seg_x, cls_x = model_inputs(data["xyz"][k][subsets], data["normals"][k][subsets])
+        pos, seg_x, cls_x = model_inputs(data["xyz"][k][subsets], data["normals"][k][subsets], cfg["input_up_axis"])
         if seg is not None:
             logits = seg(seg_input(pos, seg_x, _category_rows(data, [k] * len(subsets)))).masked_fill(~mask[k : k + 1], -1e4)
             preds[k, subsets.reshape(-1)] = logits.argmax(1).reshape(-1).numpy()
@@ -469,16 +488,29 @@ def _evaluate(seg, cls, data: dict, y_part: np.ndarray, y_cat: np.ndarray, categ
 # --- extraction ------------------------------------------------------------------------------
 
 
-def load_vision(checkpoint_dir: Path | None, cfg: dict) -> tuple[torch.nn.Module, torch.nn.Module, dict]:
-    """Segmenter and classifier in eval mode from ``pretrain_vision``'s output folder, or, when
-    ``checkpoint_dir`` is None, from the official checkpoints named in ``cfg``."""
-    from safetensors.torch import load_file
-
+def vision_meta(checkpoint_dir: Path | None, cfg: dict) -> dict:
+    """What ``load_vision`` builds the models from and extraction feeds them with (seg_model,
+    cls_model, points_per_pass, input_up_axis): ``pretrain_vision``'s ``vision_config.json`` in
+    ``checkpoint_dir``, or, when it is None, ``cfg`` (official checkpoints). Reads no weights."""
     cfg = resolve_cfg(cfg)
     if checkpoint_dir is None:
         if not (cfg["seg_checkpoint"] and cfg["cls_checkpoint"]):
             raise ValueError("extract_vision: no checkpoint_dir and no seg_checkpoint/cls_checkpoint in the config")
-        meta = {"seg_model": cfg["seg_model"], "cls_model": cfg["cls_model"], "points_per_pass": cfg["points_per_pass"]}
+        return {key: cfg[key] for key in ("seg_model", "cls_model", "points_per_pass", "input_up_axis")}
+    meta = json.loads((Path(checkpoint_dir) / "vision_config.json").read_text())
+    meta.setdefault("input_up_axis", "z")  # folders written before the key existed were trained on z-up inputs
+    return meta
+
+
+def load_vision(checkpoint_dir: Path | None, cfg: dict) -> tuple[torch.nn.Module, torch.nn.Module, dict]:
+    """Segmenter and classifier in eval mode from ``pretrain_vision``'s output folder, or, when
+    ``checkpoint_dir`` is None, from the official checkpoints named in ``cfg``; and their
+    ``vision_meta``."""
+    from safetensors.torch import load_file
+
+    cfg = resolve_cfg(cfg)
+    meta = vision_meta(checkpoint_dir, cfg)
+    if checkpoint_dir is None:
         models = []
         for kind in ("seg", "cls"):
             state = torch.load(cfg[f"{kind}_checkpoint"], map_location="cpu", weights_only=True)
@@ -489,7 +521,6 @@ def load_vision(checkpoint_dir: Path | None, cfg: dict) -> tuple[torch.nn.Module
             models.append(model.eval())
         return models[0], models[1], meta
     checkpoint_dir = Path(checkpoint_dir)
-    meta = json.loads((checkpoint_dir / "vision_config.json").read_text())
     seg = build_model(meta["seg_model"], len(meta["part_vocabulary"]))
     cls = build_model(meta["cls_model"], len(meta["categories"]))
     seg.load_state_dict(load_file(str(checkpoint_dir / "seg.safetensors")))
@@ -503,7 +534,8 @@ def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, see
     """Per-object features: global (n, D_g) float32, local (n, P, C_local) float16, object_ids.
     C_local is the segmenter decoder's out_channels (its encoder width: 64 for ``pointnext_s``,
     32 for ``pointnext_s_partseg``, or ``seg_width``). A part segmenter needs ``categories``
-    (object_id -> category, mapped through ``seg_category_ids``); others ignore it.
+    (object_id -> category, mapped through ``seg_category_ids``); others ignore it. Inputs are
+    in the frame of ``vision_meta``'s ``input_up_axis`` (the folder's recorded one, else ``cfg``'s).
     Deterministic: the point subsets are keyed on (seed, object_id)."""
     cfg = resolve_cfg(cfg)
     seg, cls, meta = load_vision(checkpoint_dir, cfg)
@@ -522,7 +554,7 @@ def extract_vision(clouds: pa.Table, checkpoint_dir: Path | None, cfg: dict, see
             subsets = [_subsets(xyz.shape[1], per_pass, rng_for(seed, "extract_vision", oid)) for oid in ids[s : s + step]]
             sel_xyz = np.concatenate([xyz[s + k][sub] for k, sub in enumerate(subsets)])
             sel_nrm = np.concatenate([normals[s + k][sub] for k, sub in enumerate(subsets)])
-            pos, seg_x, cls_x = model_inputs(sel_xyz, sel_nrm)
+            pos, seg_x, cls_x = model_inputs(sel_xyz, sel_nrm, meta["input_up_axis"])
             pass_ids = None if seg_ids is None else torch.cat([seg_ids[s + k].expand(len(sub), 1) for k, sub in enumerate(subsets)])
             f_loc = local_features(seg, pos, seg_x, pass_ids).transpose(1, 2).numpy()  # (passes, per_pass, C)
             f_glob = global_features(cls, pos, cls_x).numpy()
