@@ -15,7 +15,7 @@ with job(smk, "summarise_results") as run:
              "instances": sum(pq.read_metadata(p).num_rows for p in smk.input.instances),
              "labelled instances": len(splits), "test instances": len(test), "hard-set instances": int(test.hard.sum())}
     tables = {Path(p).stem: Path(p) for p in smk.input.tables}
-    provenance = f"seed {smk.params.seed}, {smk.params.shards} shards, commit {git_commit(Path(smk.scriptdir))[:10]}"
+    provenance = f"seed {smk.params.seed}, {smk.params.shards} shards, code at commit {git_commit(Path(smk.scriptdir))[:10]} when summarised"
     path = write_summary(tables, sizes, smk.output[0], provenance)
     log_parent_artifacts([path])
     run.log_metrics({k.replace(" ", "_"): v for k, v in sizes.items()})
