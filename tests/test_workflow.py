@@ -227,7 +227,7 @@ def test_a_run_killed_while_labelling_restarts_to_identical_artefacts(ci_run, tm
     restarted = pd.read_parquet(workdir / target).drop(columns=timing)
     uninterrupted = pd.read_parquet(ci_run / target).drop(columns=timing)
     pd.testing.assert_frame_equal(restarted, uninterrupted)
-    for name in ("objects/objects.parquet", "instances/shard-0.parquet", "clouds/shard-0.parquet"):
+    for name in ("objects/shard-0.parquet", "instances/shard-0.parquet", "clouds/shard-0.parquet"):
         pd.testing.assert_frame_equal(pd.read_parquet(workdir / "results" / name), pd.read_parquet(ci_run / "results" / name))
 
 
