@@ -204,7 +204,7 @@ def test_mlflow_server_serves_the_run_tree_and_the_table_metrics(ci_run, tmp_pat
         assert {"seed", "shards", "grasps.n_samples"} <= set(params)  # the config, flattened
         assert re.fullmatch(r"[0-9a-f]{40}", tags[runs.index(parent)]["git_commit"])
         listed = _rest(f"{base}/api/2.0/mlflow/artifacts/list?run_id={parent['info']['run_id']}")
-        assert {"table1.md", "success_rates.png"} <= {f["path"] for f in listed.get("files", [])}
+        assert {"table1.md", "summary.md", "success_rates.png", "dataset_stats.png"} <= {f["path"] for f in listed.get("files", [])}
     finally:
         server.terminate()
         server.wait(timeout=30)
