@@ -111,11 +111,12 @@ def read_tables(paths, schema: pa.Schema, columns=None, keep_ids=None, id_column
 
     key = id_column or schema.names[0]
     wanted = None if columns is None else list(dict.fromkeys([*columns, *([key] if keep_ids is not None else [])]))
+    keep = None if keep_ids is None else pa.array(keep_ids)
     tables = []
     for p in paths:  # filter shard by shard, so only the kept rows of each are ever held together
         table = read_table(p, schema, wanted)
-        if keep_ids is not None:
-            table = table.filter(pc.is_in(table.column(key), value_set=pa.array(keep_ids)))
+        if keep is not None:
+            table = table.filter(pc.is_in(table.column(key), value_set=keep))
         tables.append(table)
     table = pa.concat_tables(tables) if tables else schema.empty_table()
     return table.select(columns) if columns else table

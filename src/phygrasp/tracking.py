@@ -103,6 +103,16 @@ def log_parent_artifacts(paths) -> None:
         log.warning("MLflow: could not log artefacts to parent run: %s", exc)
 
 
+def _log_metric_batch(client, run_id: str, metrics: Mapping[str, float], step: int) -> None:
+    """Log ``metrics`` to ``run_id`` in batches of 500 (MLflow's log_batch limit is 1000)."""
+    from mlflow.entities import Metric
+
+    now = int(time.time() * 1000)
+    batch = [Metric(k, float(v), now, step) for k, v in metrics.items()]
+    for i in range(0, len(batch), 500):
+        client.log_batch(run_id, metrics=batch[i:i + 500])
+
+
 def log_parent_metrics(metrics: Mapping[str, float]) -> None:
     """Record final numbers (table cells) on the invocation's parent run, so two invocations can
     be compared in the MLflow UI without opening their children."""
@@ -110,13 +120,7 @@ def log_parent_metrics(metrics: Mapping[str, float]) -> None:
     if not (uri and run_id and metrics):
         return
     try:
-        from mlflow.entities import Metric
-
-        now = int(time.time() * 1000)
-        batch = [Metric(k, float(v), now, 0) for k, v in metrics.items() if math.isfinite(v)]
-        client = _client(uri)
-        for i in range(0, len(batch), 500):
-            client.log_batch(run_id, metrics=batch[i:i + 500])
+        _log_metric_batch(_client(uri), run_id, {k: v for k, v in metrics.items() if math.isfinite(v)}, 0)
     except Exception as exc:
         log.warning("MLflow: could not log metrics to parent run: %s", exc)
 
@@ -155,12 +159,7 @@ class JobRun:
         if self._client is None:
             return
         try:
-            from mlflow.entities import Metric
-
-            now = int(time.time() * 1000)
-            batch = [Metric(k, float(v), now, step or 0) for k, v in metrics.items()]
-            for i in range(0, len(batch), 500):
-                self._client.log_batch(self.run_id, metrics=batch[i:i + 500])
+            _log_metric_batch(self._client, self.run_id, metrics, step or 0)
         except Exception as exc:
             self._fail(exc)
 

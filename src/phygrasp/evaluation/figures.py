@@ -29,6 +29,16 @@ def _pyplot():
     return plt
 
 
+def _save(fig, out_path: Path, dpi: int) -> Path:
+    import matplotlib.pyplot as plt
+
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_path, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return out_path
+
+
 def figure_instances(splits: pa.Table, n: int, seed: int) -> list[str]:
     """``n`` test instances to draw: hard-set ones first, each group a seeded random choice."""
     df = splits.select(["instance_id", "split", "hard"]).to_pandas()
@@ -67,11 +77,7 @@ def render_affordance_comparison(grasps: pa.Table, clouds: pa.Table, maps: dict[
             if value is not None:
                 draw_cloud(ax, xyz, np.asarray(value, dtype=np.float64))
             ax.set_title(f"{name}\n{iid}" if col == 0 else name, fontsize=7)
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return out_path
+    return _save(fig, out_path, 100)
 
 
 def success_bars(table_csvs: list[Path]) -> pd.DataFrame:
@@ -112,8 +118,4 @@ def plot_success_rates(table_csvs: list[Path], out_path: Path) -> Path:
     ax.set_ylabel("simulated success (%)")
     ax.set_ylim(0, 100)
     ax.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return out_path
+    return _save(fig, out_path, 110)
