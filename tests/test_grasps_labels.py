@@ -5,7 +5,8 @@ import pytest
 from phygrasp.gripper import Gripper
 from phygrasp.grasps import label_instances, render_affordance_maps, sample_clouds
 from phygrasp.grasps.affordance import affordance_map
-from phygrasp.grasps.labels import _subset, cloud_arrays
+from phygrasp.grasps.candidates import CODE
+from phygrasp.grasps.labels import NEGATIVE_GROUPS, _subset, cloud_arrays, negative_subset
 from phygrasp.schemas import CLOUDS, GRASP_REASONS, GRASPS, REJECTS, read_table, write_table
 from test_grasps_helpers import box_parts, hammer_parts, instance, tables, write_object
 
@@ -83,7 +84,7 @@ def test_grasp_rows_are_consistent(data, tmp_path):
         assert npos == min(r["n_positive"], PARAMS["max_pairs"]) and len(r["pos_p1"]) == len(r["pos_index"]) == npos
         assert min(r["pos_margin"]) >= 1.0 - 1e-6
         assert 0 < len(r["neg_reason"]) <= PARAMS["max_pairs"]
-        assert set(r["neg_reason"]) <= {"force_infeasible", "grip_force_exceeded", "fragility_exceeded", "not_antipodal"}
+        assert set(r["neg_reason"]) <= {"force_infeasible", "grip_force_exceeded", "fragility_exceeded", "not_antipodal", "pad_collision", "too_wide"}
         xyz = xyz_of[r["object_id"]]
         for prefix in ("pos", "neg"):
             p1, p2 = np.array(r[f"{prefix}_p1"]), np.array(r[f"{prefix}_p2"])
@@ -161,3 +162,18 @@ def test_solver_that_never_converges_yields_no_positives(data):
     assert grasps.num_rows == 0
     assert summary["reason_counts"]["feasible"] == 0 and summary["reason_counts"]["solver_failure"] > 0
     assert set(rejects.column("reason").to_pylist()) == {"too_few_positives", "bad_geometry", "bad_instance"}
+
+
+def test_negative_mix_takes_shares_and_passes_on_what_a_group_lacks():
+    code = np.array([CODE["force_infeasible"]] * 50 + [CODE["pad_collision"]] * 5 + [CODE["not_antipodal"]] * 50 + [CODE["too_wide"]] * 50 + [CODE["grazing"]] * 50)
+    group_of = {c: g for g, codes in NEGATIVE_GROUPS.items() for c in codes}
+    mix = {"force": 0.5, "pad_collision": 0.2, "not_antipodal": 0.2, "too_wide": 0.1}
+    neg = negative_subset(np.random.default_rng(0), code, mix, 40)
+    groups = [group_of[c] for c in code[neg]]
+    assert len(neg) == len(set(neg)) == 40 and np.all(np.diff(neg) > 0)
+    # pad_collision has 5 of its 8: the 3 missing go to the first group of the mix
+    assert [groups.count(g) for g in mix] == [23, 5, 8, 4]
+    # weight 0 = never a negative; ray-degeneracy codes are never negatives
+    neg = negative_subset(np.random.default_rng(0), code, {**mix, "too_wide": 0.0}, 200)
+    assert "too_wide" not in {group_of.get(c) for c in code[neg]} and len(neg) == 105
+    assert not np.isin(code[neg], [CODE["grazing"]]).any()

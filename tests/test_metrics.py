@@ -40,7 +40,8 @@ def test_auc_judd_perfect_constant_and_reversed():
     rng = np.random.default_rng(0)
     gt = rng.random(500)
     assert auc_judd(gt, gt) > 0.99
-    assert auc_judd(np.full(500, 0.3), gt) == pytest.approx(0.5)
+    k = int((gt > 0.5).sum())
+    assert auc_judd(np.full(500, 0.3), gt) == pytest.approx(0.5 + 1 / (2 * (k + 1)))  # MIT's jitter average
     assert auc_judd(1.0 - gt, gt) < 0.01
 
 
@@ -50,6 +51,32 @@ def test_auc_judd_hand_computed():
     pred = np.array([0.9, 0.2, 0.5, 0.1])
     # thresholds .9: tp .5 fp 0; .2: tp 1, fp .5 -> area .5*.75 + .5*1 = 0.875
     assert auc_judd(pred, gt) == pytest.approx(0.875)
+
+
+def mit_auc_judd_jittered(pred, gt, rng):
+    """MIT's AUC-Judd loop (saliency + rand / 1e7, thresholds at the sorted fixation values)."""
+    s = np.clip(pred, 0, 1) + rng.random(len(pred)) / 1e7
+    fix = gt > 0.5
+    thresholds = np.sort(s[fix])[::-1]
+    k, n = len(thresholds), len(s)
+    tp, fp = np.zeros(k + 2), np.zeros(k + 2)
+    tp[-1] = fp[-1] = 1.0
+    for i, t in enumerate(thresholds, 1):
+        tp[i] = i / k
+        fp[i] = ((s >= t).sum() - i) / (n - k)
+    return float(np.sum(np.diff(fp) * (tp[1:] + tp[:-1]) / 2))
+
+
+def test_auc_judd_is_the_jitter_average_on_tied_maps():
+    rng = np.random.default_rng(1)
+    gt = rng.random(60)
+    # a VGN-like sparse map: half the points (fixations among them) exactly 0, the rest coarse levels
+    pred = np.where(rng.random(60) < 0.5, 0.0, rng.integers(1, 4, 60) / 4)
+    jittered = np.mean([mit_auc_judd_jittered(pred, gt, rng) for _ in range(4000)])
+    assert auc_judd(pred, gt) == pytest.approx(jittered, abs=2e-3)
+    # on a map without ties the jitter changes nothing
+    smooth = rng.random(60)
+    assert auc_judd(smooth, gt) == pytest.approx(mit_auc_judd_jittered(smooth, gt, rng), abs=1e-9)
 
 
 def test_auc_judd_undefined_without_fixations():

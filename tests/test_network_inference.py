@@ -80,3 +80,24 @@ def test_diverse_top_prefers_pairs_without_shared_points():
     score = np.array([0.9, 0.8, 0.85, 0.5])
     assert diverse_top(xyz, i, j, score, 2, 0.01).tolist() == [0, 3]
     assert diverse_top(xyz, i, j, score, 3, 0.01).tolist() == [0, 3, 1]  # fill: shared point ok, repeat not
+
+
+def test_pair_check_holds_for_every_predicted_pair(trained):
+    from phygrasp.grasps.pair_check import CloudPairCheck
+
+    data, out = trained
+    gripper = Gripper(max_width=0.14)
+    checked, _ = predict_pairs(out, data, "test", {"pair_check": {"antipodal_deg": 10.0}}, gripper, device="cpu")
+    unchecked, _ = predict_pairs(out, data, "test", {"pair_check": {"enabled": False}}, gripper, device="cpu")
+    index = {iid: k for k, iid in enumerate(data.instance_ids)}
+
+    def valid(table):
+        out = []
+        for r in table.to_pylist():
+            o = data.instance_object[index[r["instance_id"]]]
+            check = CloudPairCheck(data.xyz[o], data.normals[o], gripper, antipodal_deg=10.0)
+            out.append(bool(check.valid_mask(np.array([r["i"]]), np.array([r["j"]]))[0]))
+        return np.array(out)
+
+    assert checked.num_rows > 0 and valid(checked).all()
+    assert not valid(unchecked).all()  # the check changes what is picked (45-deg rule alone admits more)

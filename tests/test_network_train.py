@@ -131,3 +131,46 @@ def test_language_carries_the_part_preference(tmp_path):
         top1 = predict_pairs(tmp_path / variant, d, "test", {"min_distance": 0.005}, device="cpu")[0].to_pandas().query("rank == 0")
         hit[variant] = np.mean([parts[iid.split(":")[0]][i] == int(iid.split(":")[1]) % 2 for iid, i in zip(top1["instance_id"], top1["i"])])
     assert hit["full"] >= 0.9 and hit["no_language"] <= 0.75, hit
+
+
+def test_negatives_can_be_selected_by_reason(data):
+    from phygrasp.schemas import GRASP_REASONS
+
+    # relabel alternate negatives as pad collisions, then keep only those
+    reason = np.where(np.arange(len(data.neg_reason)) % 2 == 0, GRASP_REASONS.index("pad_collision"), data.neg_reason).astype(np.int16)
+    mixed = BridgeData(**{**data.__dict__, "neg_reason": reason})
+    only = mixed.with_negatives(["pad_collision"])
+    assert only.neg_offsets[-1] == len(only.neg_pairs) == int((reason == GRASP_REASONS.index("pad_collision")).sum())
+    for k in range(len(data.instance_ids)):
+        start = mixed.neg_offsets[k]
+        mine = mixed.neg_pairs[start : mixed.neg_offsets[k + 1]][(np.arange(start, mixed.neg_offsets[k + 1]) % 2) == 0]
+        np.testing.assert_array_equal(only.neg_pairs[only.neg_offsets[k] : only.neg_offsets[k + 1]], mine)
+    assert mixed.with_negatives(None) is mixed
+    with pytest.raises(ValueError, match="unknown negative reasons"):
+        mixed.with_negatives(["slipped"])
+
+
+def test_pair_auc_by_group_is_one_half_for_negatives_that_copy_the_positives(tmp_path, data):
+    from phygrasp.grasps.labels import NEGATIVE_GROUPS
+    from phygrasp.network.train import pair_auc_by_group
+    from phygrasp.schemas import GRASP_REASONS
+
+    train_bridge("full", data, SMALL, seed=0, out_dir=tmp_path, device="cpu")
+    model, _ = load_model(tmp_path, "best", "cpu")
+    # every instance's negatives: its real ones (force_infeasible) plus copies of its positives, reversed
+    # (too_wide): a copy scores exactly as its positive, so its group's AUC is 1/2 whatever the model
+    pairs, reasons, offsets = [], [], [0]
+    for k in range(len(data.instance_ids)):
+        neg = data.neg_pairs[data.neg_offsets[k] : data.neg_offsets[k + 1]]
+        pos = data.pos_pairs[data.pos_offsets[k] : data.pos_offsets[k + 1]][:, ::-1]
+        pairs += [neg, pos]
+        reasons += [np.full(len(neg), GRASP_REASONS.index("force_infeasible")), np.full(len(pos), GRASP_REASONS.index("too_wide"))]
+        offsets.append(offsets[-1] + len(neg) + len(pos))
+    copied = BridgeData(**{**data.__dict__, "neg_pairs": np.concatenate(pairs), "neg_reason": np.concatenate(reasons).astype(np.int16),
+                           "neg_offsets": np.array(offsets, np.int64)})
+    inputs = DeviceInputs(copied, "full", pick_device("cpu"))
+    auc = pair_auc_by_group(model, inputs, copied, copied.indices("val"), 4)
+    assert set(auc) == {"all", *NEGATIVE_GROUPS}
+    assert auc["too_wide"] == pytest.approx(0.5)
+    assert np.isnan(auc["pad_collision"]) and 0.0 <= auc["force"] <= 1.0
+    assert min(auc["force"], 0.5) <= auc["all"] <= max(auc["force"], 0.5)

@@ -7,11 +7,16 @@ divided by its sum (a map that sums to 0 becomes uniform).
 - SIM = sum min(p, g) on the sum-normalised maps: the authors' variant, WITHOUT the min-max
   rescaling that MIT's reference code applies first. 1 for identical maps, 0 for disjoint ones.
 - AUC-Judd: fixations are the points with ground truth > 0.5; thresholds are the prediction's
-  values at the fixations; at each threshold the true-positive rate (fixations at or above it)
-  and false-positive rate (other points at or above it) give one ROC point; trapezoid area from
-  (0, 0) to (1, 1). Ties are handled exactly instead of by MIT's tiny random jitter: equal
-  values form one threshold, which is the jitter's expected area, so a constant prediction
-  scores exactly 0.5 and the metric is deterministic.
+  values at the K fixations, highest first; at the i-th the true-positive rate is i / K and the
+  false-positive rate the share of the other points at or above it; trapezoid area from (0, 0)
+  to (1, 1). MIT's code (and the authors') first adds a tiny random jitter, which breaks ties
+  in random order; we compute the jitter's EXPECTED area in closed form instead, so the metric
+  is deterministic and equals the authors' on tied maps too. A non-fixation with a fixations
+  strictly above it and t tied with it lands after a + u of them, u uniform on 0..t; after r
+  fixations it adds (2r + 1) / 2K to the area (the trapezoid between the r-th and (r+1)-th
+  threshold), or 1 when r = K (the last segment to (1, 1)). Its expectation is
+  (2a + 1 + t) / 2K - [a + t = K] / (2K (t + 1)); the AUC is the mean over non-fixations. A
+  constant map scores 0.5 + 1 / (2 (K + 1)), as the jitter average does.
 """
 
 from __future__ import annotations
@@ -56,13 +61,11 @@ def auc_judd(pred: np.ndarray, gt: np.ndarray) -> float:
     n_fix, n_other = int(fix.sum()), int((~fix).sum())
     if n_fix == 0 or n_other == 0:
         return float("nan")
-    thresholds = np.unique(p[fix])[::-1]  # descending, one per distinct fixation value
-    fix_sorted, other_sorted = np.sort(p[fix]), np.sort(p[~fix])
-    tp = (n_fix - np.searchsorted(fix_sorted, thresholds, side="left")) / n_fix
-    fp = (n_other - np.searchsorted(other_sorted, thresholds, side="left")) / n_other
-    tp = np.concatenate([[0.0], tp, [1.0]])
-    fp = np.concatenate([[0.0], fp, [1.0]])
-    return float(np.sum(np.diff(fp) * (tp[1:] + tp[:-1]) / 2.0))
+    fix_sorted, other = np.sort(p[fix]), p[~fix]
+    above = n_fix - np.searchsorted(fix_sorted, other, side="right")  # a: fixations strictly above
+    tied = n_fix - above - np.searchsorted(fix_sorted, other, side="left")  # t: fixations equal
+    expected = (2 * above + 1 + tied) / (2 * n_fix) - (above + tied == n_fix) / (2 * n_fix * (tied + 1))
+    return float(expected.mean())
 
 
 def affordance_metrics(pred: np.ndarray, gt: np.ndarray) -> dict:

@@ -152,7 +152,7 @@ def bridge_inputs(xyz: np.ndarray, normals: np.ndarray, global_feat: np.ndarray,
         hard=np.zeros(1, bool), language=language.reshape(1, -1).astype(np.float32), neutral=neutral,
         global_feat=global_feat.reshape(1, -1).astype(np.float32), local_feat=local_feat.reshape(1, *local_feat.shape[-2:]).astype(np.float16),
         xyz=xyz[None].astype(np.float32), normals=normals[None].astype(np.float32), affordance=np.zeros((1, len(xyz)), np.float32),
-        pos_pairs=empty, pos_offsets=offsets, neg_pairs=empty, neg_offsets=offsets,
+        pos_pairs=empty, pos_offsets=offsets, neg_pairs=empty, neg_offsets=offsets, neg_reason=np.zeros(0, np.int16),
     )
 
 

@@ -34,7 +34,10 @@ def end_tracking(status):
 
 
 def method_pairs(wildcards):
-    """A method's ranked pairs: the network's predictions (PHYGRASP methods), or a baseline's shard."""
-    if wildcards.method in PHYGRASP:
-        return f"results/predictions/{PHYGRASP[wildcards.method]}/test.parquet"
-    return f"results/methods/{wildcards.method}/shard-{wildcards.shard}.parquet"
+    """A method's ranked pairs: the network's predictions (PHYGRASP methods; unchecked ones from
+    predict_grasps_unchecked), or a baseline's shard (checked or not, the same file)."""
+    method = wildcards.method.removesuffix(UNCHECKED_SUFFIX)
+    if method in PHYGRASP:
+        root = "predictions-unchecked" if wildcards.method != method else "predictions"
+        return f"results/{root}/{PHYGRASP[method]}/test.parquet"
+    return f"results/methods/{method}/shard-{wildcards.shard}.parquet"

@@ -3,7 +3,13 @@
 
 EVAL = config["evaluation"]
 PHYGRASP = {("phygrasp" if v == "full" else f"phygrasp_{v}"): v for v in NET["variants"]}
-METHODS = EVAL["baselines"] + list(PHYGRASP)
+PAIR_CHECK = config["inference"]["pair_check"]
+# learned methods held to the cloud-only pair check (PhyGrasp inside inference, baselines before simulation)
+LEARNED = [m for m in ("contact_graspnet", "vgn", "phygrasp") if m in EVAL["baselines"] + list(PHYGRASP)]
+CHECKED_BASELINES = [m for m in LEARNED if m not in PHYGRASP] if PAIR_CHECK["enabled"] else []
+UNCHECKED_SUFFIX = "_unchecked"
+UNCHECKED = [m + UNCHECKED_SUFFIX for m in LEARNED] if PAIR_CHECK["enabled"] and EVAL["compare_pair_check"] else []
+METHODS = EVAL["baselines"] + list(PHYGRASP) + UNCHECKED
 SIM_PARAMS = config["simulation"] | {"gravity": config["gravity"]}
 CGN = {k: v for k, v in EVAL["contact_graspnet"].items() if k != "max_objects"}
 
@@ -168,11 +174,13 @@ rule simulate_grasps:
         objects="results/objects/shard-{shard}.parquet",
         meshes="results/objects/meshes/shard-{shard}",
         hulls="results/sim/hulls/shard-{shard}",
+        clouds="results/clouds/shard-{shard}.parquet",
         splits="results/splits/splits.parquet",
     output:
         "results/sim/{method}/shard-{shard}.parquet",
     params:
-        from_predictions=lambda wildcards: wildcards.method in PHYGRASP,
+        from_predictions=lambda wildcards: wildcards.method.removesuffix(UNCHECKED_SUFFIX) in PHYGRASP,
+        pair_check=lambda wildcards: PAIR_CHECK if wildcards.method in CHECKED_BASELINES else None,
         simulation=SIM_PARAMS,
         gripper=config["gripper"],
         top_k=EVAL["top_k"],
@@ -208,11 +216,13 @@ rule make_success_tables:
     output:
         report(multiext("results/tables/table1", ".csv", ".md", ".tex"), caption="../report/table1.rst", category="Tables"),
         report(multiext("results/tables/table3", ".csv", ".md", ".tex"), caption="../report/table3.rst", category="Tables"),
+        report(multiext("results/tables/table1_check", ".csv", ".md", ".tex"), caption="../report/table1_check.rst", category="Tables"),
     params:
         methods=METHODS,
         main=[m for m in ["analytical", "physics_blind", "contact_graspnet", "vgn", "phygrasp"] if m in METHODS],
         ablations=[m for m in ["phygrasp_no_local", "phygrasp_no_global", "phygrasp_no_language", "phygrasp"] if m in METHODS],
-        max_objects={"contact_graspnet": EVAL["contact_graspnet"]["max_objects"]} if "contact_graspnet" in METHODS else {},
+        check_pairs=[(m + UNCHECKED_SUFFIX, m) for m in LEARNED] if UNCHECKED else [],
+        max_objects={m: EVAL["contact_graspnet"]["max_objects"] for m in METHODS if m.startswith("contact_graspnet")},
         seed=config["seed"],
     log:
         "results/logs/evaluation/make_success_tables.log",
@@ -324,7 +334,7 @@ ALL_TARGETS += rules.plot_affordance_comparison.output + rules.plot_success_rate
 
 rule summarise_results:
     input:
-        tables=expand("results/tables/{table}.csv", table=["table1", "table2", "table3", "table4_sim"]),
+        tables=expand("results/tables/{table}.csv", table=["table1", "table1_check", "table2", "table3", "table4_sim"]),
         objects="results/objects/objects.parquet",
         instances=shard_paths("results/instances/shard-{shard}.parquet"),
         splits="results/splits/splits.parquet",

@@ -59,4 +59,18 @@ rule predict_grasps:
         "../scripts/predict_grasps.py"
 
 
+use rule predict_grasps as predict_grasps_unchecked with:
+    output:
+        pairs="results/predictions-unchecked/{variant}/test.parquet",
+        maps="results/predictions-unchecked/{variant}/affordance.parquet",
+    params:
+        inference=config["inference"] | {"pair_check": config["inference"]["pair_check"] | {"enabled": False}},
+        gripper=config["gripper"],
+        device=NET["device"],
+    log:
+        "results/logs/network/predict_grasps_unchecked-{variant}.log",
+    benchmark:
+        "results/benchmarks/network/predict_grasps_unchecked-{variant}.tsv",
+
+
 ALL_TARGETS += expand("results/predictions/{variant}/test.parquet", variant=NET["variants"])

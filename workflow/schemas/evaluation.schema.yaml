@@ -9,6 +9,10 @@ properties:
     default: [analytical, physics_blind, contact_graspnet, vgn]
     description: baselines simulated beside PhyGrasp and its ablations (network.variants)
   top_k: {type: integer, minimum: 1, default: 5, description: pairs simulated per instance (top-1 and top-k success)}
+  compare_pair_check:
+    type: boolean
+    default: true
+    description: "with inference.pair_check enabled, also simulate each learned method (PhyGrasp, Contact-GraspNet, VGN) without the check: results/tables/table1_check"
   contact_graspnet:
     type: object
     additionalProperties: false

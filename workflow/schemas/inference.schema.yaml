@@ -9,5 +9,13 @@ properties:
   opposing_normal_deg: {type: number, minimum: 0, maximum: 90, default: 45.0, description: "partner needs n_i . n_j < -cos(this): no same-surface pairs"}
   anchor_spacing: {type: number, minimum: 0, default: 0.01, description: m, anchor spacing and duplicate radius for the diverse top-k}
   partner_candidates: {type: integer, minimum: 0, default: 0, description: ">0: score only this many admissible partners nearest in embedding space; 0 = all"}
+  pair_check:
+    type: object
+    additionalProperties: false
+    description: "the cloud-only pair validity check (phygrasp.grasps.pair_check), applied identically to PhyGrasp's partner choice and to the ranked pairs of the learned baselines (Contact-GraspNet, VGN) before simulation"
+    properties:
+      enabled: {type: boolean, default: true}
+      antipodal_deg: {type: number, minimum: 0, maximum: 90, default: 15.0, description: "the closing axis within this of both inward cloud normals (15 < 16.7 deg, the friction cone of the table's least-friction material, mu 0.3)"}
+      pad_tolerance: {type: number, minimum: 0, default: 0.0005, description: "m, a pad touching a cloud point may come this much closer than its radius to other cloud points (else pad_collision)"}
   batch_size: {type: integer, minimum: 1, default: 16}
   threads: {type: integer, minimum: 1, default: 1}

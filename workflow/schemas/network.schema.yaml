@@ -27,3 +27,9 @@ properties:
   embedding: {type: integer, minimum: 1, default: 32}
   threads: {type: integer, minimum: 1, default: 1, description: torch CPU threads per job (variants train in parallel)}
   eval_batch_size: {type: integer, minimum: 1, default: 16}
+  negative_reasons:
+    type: [array, "null"]
+    items: {enum: [force_infeasible, grip_force_exceeded, fragility_exceeded, pad_collision, not_antipodal, too_wide]}
+    uniqueItems: true
+    default: null
+    description: "reason codes of the labelled negatives the pair classifier trains on (grasps.negative_mix decides what is kept); null = all"

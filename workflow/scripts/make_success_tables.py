@@ -15,7 +15,7 @@ with job(smk, "make_success_tables") as run:
     trials = {m: read_table(path, SIM_TRIALS) for m, path in zip(smk.params.methods, smk.input.trials)}
     subsets = {m: evaluation_ids(split_table, n, smk.params.seed) for m, n in smk.params.max_objects.items() if n is not None}
     written, metrics = write_tables(trials, sets, Path(smk.output[0]).parent, smk.params.main, smk.params.ablations,
-                                    evaluated_on=subsets)
+                                    evaluated_on=subsets, check_pairs=[tuple(p) for p in smk.params.check_pairs])
     paths = [p for group in written.values() for p in group]
     for path in paths:
         run.log_artifact(path)

@@ -15,6 +15,8 @@ contacts and outward normals in the object frame and the method's score:
   object's instances (the network sees shape only).
 - ``phygrasp`` and its ablations: the bridge network's PREDICTIONS rows (``from_predictions``).
 
+``check_pairs`` applies the network's cloud-only pair check (``phygrasp.grasps.pair_check``) to a
+learned baseline's ranked pairs, so that every learned method is held to the same test;
 ``evaluate`` simulates the first ``top_k`` pairs of every instance (SIM_TRIALS rows).
 """
 
@@ -154,6 +156,35 @@ def from_predictions(predictions: pa.Table) -> pa.Table:
     start = np.r_[0, np.flatnonzero(iid[1:] != iid[:-1]) + 1] if len(iid) else np.zeros(0, int)
     rank = np.arange(len(iid)) - np.repeat(start, np.diff(np.r_[start, len(iid)]))
     return t.set_column(t.schema.get_field_index("rank"), "rank", pa.array(rank, pa.int32())).cast(RANKED_PAIRS)
+
+
+def check_pairs(pairs: pa.Table, clouds: pa.Table, instance_object: Mapping[str, str], check_cfg: Mapping,
+                gripper: Gripper) -> tuple[pa.Table, dict[str, int]]:
+    """The pairs of RANKED_PAIRS ``pairs`` that pass the cloud-only check of ``check_cfg``
+    (antipodal_deg, pad_tolerance) on their object's CLOUDS row, in their order, ranks renumbered
+    0.. per instance; and the count of pairs per CHECK_REASONS code."""
+    from phygrasp.grasps.pair_check import CHECK_REASONS, CloudPairCheck
+
+    ids = clouds.column("object_id").to_pylist()
+    row_of = {o: k for k, o in enumerate(ids)}
+    t = pairs.sort_by([("instance_id", "ascending"), ("rank", "ascending")])
+    iid = t.column("instance_id").to_pylist()
+    p1, p2 = _vecs(t.column("p1")), _vecs(t.column("p2"))
+    reason = np.zeros(len(iid), np.int8)
+    checks: dict[str, CloudPairCheck] = {}
+    bounds = [k for k in range(1, len(iid)) if iid[k] != iid[k - 1]]
+    for start, stop in zip([0, *bounds], [*bounds, len(iid)]):
+        rows = slice(start, stop)
+        oid = instance_object[iid[start]]
+        if oid not in checks:
+            checks.clear()  # sorted by instance id (<object_id>:<k>): one object's instances in a row
+            k = row_of[oid]
+            checks[oid] = CloudPairCheck(_vecs(clouds.column("xyz")[k]), _vecs(clouds.column("normals")[k]), gripper,
+                                         check_cfg["antipodal_deg"], check_cfg["pad_tolerance"])
+        reason[rows] = checks[oid].check_contacts(p1[rows], p2[rows])
+    kept = t.filter(pa.array(reason == 0))
+    counts = {name: int((reason == c).sum()) for c, name in enumerate(CHECK_REASONS)}
+    return from_predictions(kept), counts
 
 
 def evaluate(pairs: pa.Table, method: str, instances: pa.Table, objects: pa.Table, objects_dir: Path, gripper: Gripper,

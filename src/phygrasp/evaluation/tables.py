@@ -29,6 +29,8 @@ NAMES = {
     "phygrasp_no_global": "w/o Global",
     "phygrasp_no_language": "w/o Language",
 }
+UNCHECKED_SUFFIX = "_unchecked"  # a learned method simulated without the cloud-only pair check
+NAMES |= {m + UNCHECKED_SUFFIX: f"{NAMES[m]}, no pair check" for m in ("contact_graspnet", "vgn", "phygrasp")}
 # our method (display name) -> the paper's row it stands beside (our stand-ins included)
 PAPER_ROW = {"Analytical (upper bound)": "Analytical", "Contact-GraspNet (ACRONYM weights)": "GraspNet",
              "VGN (retrained on our data)": "VGN"}
@@ -98,7 +100,8 @@ def success_table(trials: dict[str, pa.Table], sets: dict[str, list[str]], metho
             row.update({f"{key}_{f}": r[f] for f in ("rate", "lo", "hi", "k", "n")})
             row[key] = _cell(r)
         rows.append(row)
-    return pd.DataFrame(rows)
+    columns = ["source", "key", "method"] + [f"{s}_top{k}{f}" for s, k in COLUMNS for f in ("_rate", "_lo", "_hi", "_k", "_n", "")]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def table_metrics(ours: pd.DataFrame, table: str) -> dict[str, float]:
@@ -155,7 +158,7 @@ def paper_scenario_table() -> pd.DataFrame:
 
 def _markdown(df: pd.DataFrame, cols: list[str], headers: list[str]) -> str:
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in df[cols].itertuples(index=False)]
+    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in df.reindex(columns=cols).itertuples(index=False)]
     return "\n".join(lines)
 
 
@@ -164,7 +167,7 @@ def _latex(df: pd.DataFrame, cols: list[str], headers: list[str]) -> str:
         return str(s).replace("&", r"\&").replace("%", r"\%").replace("_", r"\_")
 
     lines = [r"\begin{tabular}{l" + "c" * (len(cols) - 1) + "}", r"\toprule", " & ".join(headers) + r" \\", r"\midrule"]
-    lines += [" & ".join(esc(v) for v in row) + r" \\" for row in df[cols].itertuples(index=False)]
+    lines += [" & ".join(esc(v) for v in row) + r" \\" for row in df.reindex(columns=cols).itertuples(index=False)]
     return "\n".join(lines + [r"\bottomrule", r"\end{tabular}"])
 
 
@@ -175,11 +178,11 @@ def subset_notes(ours: pd.DataFrame, evaluated_on: dict[str, list[str]] | None) 
             f"hard n = {r['hard_top1_n']}); its rates are over that subset." for _, r in ours.iterrows() if r["key"] in keys]
 
 
-def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: str, kind: str,
+def write_table(ours: pd.DataFrame, paper: pd.DataFrame | None, out_stem: Path, title: str, kind: str,
                 notes: list[str] = ()) -> list[Path]:
     """``out_stem``.csv (ours and paper rows, all numbers), .md and .tex (ours, then the paper's
-    numbers as a separately labelled reference block). ``kind``: "success" (Tables I, III) or
-    "scenario" (Table IV-sim)."""
+    numbers as a separately labelled reference block; none when ``paper`` is None). ``kind``:
+    "success" (Tables I, III), "affordance" (Table II) or "scenario" (Table IV-sim)."""
     out_stem = Path(out_stem)
     out_stem.parent.mkdir(parents=True, exist_ok=True)
     note = ("Success % with Wilson 95% interval [lo, hi]; top-1: the rank-0 grasp held; top-5: any of the "
@@ -197,23 +200,26 @@ def write_table(ours: pd.DataFrame, paper: pd.DataFrame, out_stem: Path, title: 
         headers = ["Method", "Scenario", "Banana", "Hammer", "Bottle", "Overall"]
     note = " ".join([note, *notes])
     csv = out_stem.with_suffix(".csv")
-    pd.concat([ours, paper], ignore_index=True).to_csv(csv, index=False)
+    pd.concat([ours, paper], ignore_index=True).to_csv(csv, index=False)  # concat skips a None paper
     md = out_stem.with_suffix(".md")
-    md.write_text(f"# {title}\n\n{note}\n\n{_markdown(ours, cols, headers)}\n\n"
-                  f"## Reference: the paper's reported numbers (typed from the paper, not computed here)\n\n"
-                  f"{_markdown(paper, cols, headers)}\n")
+    reference = ("" if paper is None else f"\n## Reference: the paper's reported numbers (typed from the paper, not computed "
+                 f"here)\n\n{_markdown(paper, cols, headers)}\n")
+    md.write_text(f"# {title}\n\n{note}\n\n{_markdown(ours, cols, headers)}\n{reference}")
     tex = out_stem.with_suffix(".tex")
-    tex.write_text(f"% {title}. {note}\n{_latex(ours, cols, headers)}\n\n% Reference: the paper's reported numbers\n"
-                   f"{_latex(paper, cols, headers)}\n")
+    reference = "" if paper is None else f"\n% Reference: the paper's reported numbers\n{_latex(paper, cols, headers)}\n"
+    tex.write_text(f"% {title}. {note}\n{_latex(ours, cols, headers)}\n{reference}")
     return [csv, md, tex]
 
 
 def write_tables(trials: dict[str, pa.Table], sets: dict[str, list[str]], out_dir: Path, main_methods: list[str],
                  ablation_methods: list[str], scenario_trials: dict[str, pa.Table] | None = None,
                  scenario_labels: dict[str, tuple[str, str]] | None = None, scenario_methods: list[str] | None = None,
-                 evaluated_on: dict[str, list[str]] | None = None) -> tuple[dict[str, list[Path]], dict[str, float]]:
+                 evaluated_on: dict[str, list[str]] | None = None,
+                 check_pairs: list[tuple[str, str]] = ()) -> tuple[dict[str, list[Path]], dict[str, float]]:
     """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``; methods in
-    ``evaluated_on`` are scored on those instances only (``success_table``). Returns
+    ``evaluated_on`` are scored on those instances only (``success_table``). ``check_pairs``
+    (unchecked, checked) method pairs give the companion table ``table1_check``: each learned
+    method without, then with the cloud-only pair check (an empty table when none). Returns
     (table name -> written paths, MLflow metrics of every table, see ``table_metrics``)."""
     out_dir = Path(out_dir)
     ours = {"table1": success_table(trials, sets, main_methods, evaluated_on),
@@ -225,6 +231,11 @@ def write_tables(trials: dict[str, pa.Table], sets: dict[str, list[str]], out_di
         "table3": write_table(ours["table3"], paper_table(PAPER_TABLE_III), out_dir / "table3",
                               "Table III: ablations of the bridge network", "success"),
     }
+    check_rows = [m for pair in check_pairs for m in pair]
+    ours["table1_check"] = success_table(trials, sets, check_rows, evaluated_on)
+    written["table1_check"] = write_table(ours["table1_check"], None, out_dir / "table1_check",
+                                          "Table I-check: learned methods without and with the cloud-only pair check",
+                                          "success", subset_notes(ours["table1_check"], evaluated_on))
     if scenario_trials is not None:
         ours["table4_sim"] = scenario_table(scenario_trials, scenario_labels, scenario_methods)
         written["table4_sim"] = write_table(ours["table4_sim"], paper_scenario_table(), out_dir / "table4_sim",

@@ -6,11 +6,12 @@
 
 Per instance: ``n_samples`` candidates (candidates.py), force check of the geometrically valid
 ones (forces.py), then up to ``max_pairs`` positives (feasible) and ``max_pairs`` negatives, each a
-uniformly random subset. Negatives are first the candidates that reached the force check and
-failed it (force_infeasible, grip_force_exceeded, fragility_exceeded); if those are fewer than
-``max_pairs``, not_antipodal candidates fill up (random too). solver_failure, width and ray-
-degeneracy candidates are never used as pairs (their label says nothing about the object's
-physics). Instances with fewer than ``min_positives`` feasible candidates are rejected.
+uniformly random subset. Negatives are drawn by ``negative_mix`` (docs/force-model.md §7): each
+group (``force`` = the candidates that reached the force check and failed it; the geometric
+rejects ``pad_collision``, ``not_antipodal``, ``too_wide``) gets its share of ``max_pairs``, a
+group with too few candidates leaves its share to the others in the mix's order; every negative
+keeps its reason code. solver_failure and ray-degeneracy candidates are never pairs.
+Instances with fewer than ``min_positives`` feasible candidates are rejected.
 The exact least squeeze (for the margin) is solved only for the kept positives; a positive whose
 margin solve fails becomes solver_failure and is replaced from the remaining feasible ones.
 """
@@ -49,8 +50,15 @@ DEFAULT_PARAMS = {
     "solver_time_limit_s": 30.0,  # generous (a solve takes ~0.1 ms): labels must not depend on machine load
     "pad_fit_tolerance": 0.0005,  # m, pad-surface overlap allowed away from the contact (candidates.pads_fit)
     "screen": True,  # exact analytic screens before the SOCPs (docs/force-model.md §5); False: solve all
+    "negative_mix": {"force": 0.5, "pad_collision": 0.2, "not_antipodal": 0.2, "too_wide": 0.1},  # shares of max_pairs
 }
-NEGATIVE_CODES = [CODE["force_infeasible"], CODE["grip_force_exceeded"], CODE["fragility_exceeded"]]
+# the reason codes of each negative group of ``negative_mix``
+NEGATIVE_GROUPS = {
+    "force": [CODE["force_infeasible"], CODE["grip_force_exceeded"], CODE["fragility_exceeded"]],
+    "pad_collision": [CODE["pad_collision"]],
+    "not_antipodal": [CODE["not_antipodal"]],
+    "too_wide": [CODE["too_wide"]],
+}
 
 
 def sample_clouds(objects_table: pa.Table, objects_dir: Path, n_points: int, seed: int) -> pa.Table:
@@ -201,9 +209,7 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
         detail = f"{len(pos_all)} feasible of {len(cand.code)} candidates (need {params['min_positives']}); " + ", ".join(f"{r}={c}" for r, c in zip(REASONS, counts) if c)
         return None, {"reason": "too_few_positives", "detail": detail, **private}
 
-    neg = _subset(rng, np.flatnonzero(np.isin(cand.code, NEGATIVE_CODES)), n_keep)
-    if len(neg) < n_keep:
-        neg = np.r_[neg, _subset(rng, np.flatnonzero(cand.code == CODE["not_antipodal"]), n_keep - len(neg))]
+    neg = negative_subset(rng, cand.code, params["negative_mix"], n_keep)
 
     xyz, _, _ = cloud
     tree = cKDTree(xyz)
@@ -226,6 +232,26 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
         **private,
     }
     return row, None
+
+
+def negative_subset(rng: np.random.Generator, code: np.ndarray, mix: dict[str, float], n_keep: int) -> np.ndarray:
+    """Indices (ascending) of up to ``n_keep`` negatives among candidates with reason ``code``
+    (C,). ``mix`` maps NEGATIVE_GROUPS keys to weights: group g gets floor(w_g / sum(w) x n_keep)
+    random candidates (the rounding remainder goes to the first group); what a group cannot fill
+    is filled from the other groups in the mix's order. Groups of weight 0 are never used."""
+    groups = [g for g, w in mix.items() if w > 0]
+    total = sum(mix[g] for g in groups)
+    pools = {g: np.flatnonzero(np.isin(code, NEGATIVE_GROUPS[g])) for g in groups}
+    quota = {g: int(np.floor(mix[g] / total * n_keep)) for g in groups}
+    if groups:
+        quota[groups[0]] += n_keep - sum(quota.values())
+    chosen = {g: _subset(rng, pools[g], quota[g]) for g in groups}
+    for g in groups:  # shares the short groups left, in mix order
+        spare = n_keep - sum(len(c) for c in chosen.values())
+        if spare <= 0:
+            break
+        chosen[g] = np.r_[chosen[g], _subset(rng, np.setdiff1d(pools[g], chosen[g]), spare)]
+    return np.sort(np.concatenate([np.zeros(0, np.int64), *chosen.values()]).astype(np.int64))
 
 
 def _subset(rng: np.random.Generator, idx: np.ndarray, k: int) -> np.ndarray:

@@ -9,7 +9,7 @@ the local width) come from the data.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pyarrow as pa
@@ -65,6 +65,7 @@ class BridgeData:
     pos_offsets: np.ndarray  # (N+1,) int64: instance k's positives are pos_pairs[o[k]:o[k+1]]
     neg_pairs: np.ndarray  # (M_neg, 2) int64
     neg_offsets: np.ndarray  # (N+1,) int64
+    neg_reason: np.ndarray  # (M_neg,) int16 index into GRASP_REASONS: why each negative failed
     dropped: dict = field(default_factory=dict)  # reason -> count of instances left out
 
     @property
@@ -89,6 +90,21 @@ class BridgeData:
         if self.neutral.shape != (self.language.shape[1],):
             raise ValueError(f"neutral feature has shape {self.neutral.shape}, language features are {self.language.shape[1]}-d")
         return np.broadcast_to(self.neutral.astype(np.float32), self.language.shape)
+
+    def with_negatives(self, reasons: list[str] | None) -> "BridgeData":
+        """A copy that keeps only the negatives whose reason code is in ``reasons`` (None = all)."""
+        if reasons is None:
+            return self
+        from phygrasp.schemas import GRASP_REASONS
+
+        unknown = set(reasons) - set(GRASP_REASONS)
+        if unknown:
+            raise ValueError(f"unknown negative reasons {sorted(unknown)}; expected codes of {GRASP_REASONS}")
+        keep = np.isin(self.neg_reason, [GRASP_REASONS.index(r) for r in reasons])
+        owner = np.repeat(np.arange(len(self.instance_ids)), np.diff(self.neg_offsets))
+        counts = np.bincount(owner[keep], minlength=len(self.instance_ids))
+        offsets = np.r_[0, np.cumsum(counts)].astype(np.int64)
+        return replace(self, neg_pairs=self.neg_pairs[keep], neg_reason=self.neg_reason[keep], neg_offsets=offsets)
 
     def fingerprint(self) -> str:
         """A short hash of the instance set, splits and shapes (a checkpoint's data identity)."""
@@ -139,6 +155,11 @@ class BridgeData:
         sp = splits.take(np.array([s_pos[i] for i in ids], np.int64))
         pos_pairs, pos_off = _ragged(grasps.column("pos_index"), np.int64, 2)
         neg_pairs, neg_off = _ragged(grasps.column("neg_index"), np.int64, 2)
+        from phygrasp.schemas import GRASP_REASONS
+
+        code = {r: k for k, r in enumerate(GRASP_REASONS)}
+        reasons = grasps.column("neg_reason").combine_chunks().flatten().to_pylist()
+        neg_reason = np.array([code[r] for r in reasons], np.int16)
         return cls(
             instance_ids=ids,
             object_ids=objects,
@@ -156,6 +177,7 @@ class BridgeData:
             pos_offsets=pos_off,
             neg_pairs=neg_pairs,
             neg_offsets=neg_off,
+            neg_reason=neg_reason,
             dropped=dropped,
         )
 
@@ -211,7 +233,7 @@ class DeviceInputs:
         return self.language[b], self.global_feat[obj], self.local_feat[obj[:, None], pts], self.xyz[obj[:, None], pts]
 
 
-GRASP_COLUMNS = ["instance_id", "object_id", "pos_index", "neg_index", "affordance"]  # what training reads
+GRASP_COLUMNS = ["instance_id", "object_id", "pos_index", "neg_index", "neg_reason", "affordance"]  # what training reads
 
 
 def load_bridge_data(vision, language, grasps, splits, clouds, neutral=None) -> BridgeData:

@@ -9,7 +9,11 @@ best point among the admissible ones:
 - not on the anchor's surface: n_i . n_j < -cos(opposing_normal_deg), i.e. the outward normals
   roughly oppose, as the two faces a parallel gripper squeezes do (the paper's named failure is
   two points on one surface);
-- within the gripper: |p_j - p_i| <= gripper.max_width.
+- within the gripper: |p_j - p_i| <= gripper.max_width;
+- with ``pair_check.enabled`` (the default), the pair passes the cloud-only validity check
+  (``phygrasp.grasps.pair_check``: width, antipodality within ``antipodal_deg``, pad fit), and
+  anchors are taken only among points where a pad fits. The same check filters the learned
+  baselines' pairs (``phygrasp.evaluation.methods.check_pairs``).
 
 The match probability is the sigmoid of the classifier's logit averaged over both finger orders
 (a grasp (i, j) is the grasp (j, i)); ``partner_candidates`` > 0 scores only that many admissible
@@ -30,6 +34,8 @@ import numpy as np
 import pyarrow as pa
 import torch
 
+from phygrasp.grasps.pair_check import DEFAULTS as PAIR_CHECK_DEFAULTS
+from phygrasp.grasps.pair_check import CloudPairCheck
 from phygrasp.gripper import Gripper
 from phygrasp.network.checkpoint import load_checkpoint
 from phygrasp.network.data import BridgeData, DeviceInputs
@@ -47,6 +53,7 @@ DEFAULTS = {
     "batch_size": 16,
     "partner_candidates": 0,  # >0: score only this many admissible partners nearest in embedding space
     "threads": 1,
+    "pair_check": {"enabled": True, **PAIR_CHECK_DEFAULTS},
 }
 
 
@@ -55,7 +62,15 @@ def resolve_cfg(cfg: dict | None) -> dict:
     unknown = set(cfg or {}) - set(DEFAULTS)
     if unknown:
         raise ValueError(f"unknown inference config keys {sorted(unknown)}")
-    return {**DEFAULTS, **(cfg or {})}
+    out = {**DEFAULTS, **(cfg or {})}
+    out["pair_check"] = {**DEFAULTS["pair_check"], **out["pair_check"]}
+    return out
+
+
+def cloud_check(xyz: np.ndarray, normals: np.ndarray, cfg: dict, gripper: Gripper) -> CloudPairCheck | None:
+    """The cloud-only pair check of ``cfg['pair_check']`` on one cloud, or None when disabled."""
+    c = cfg["pair_check"]
+    return CloudPairCheck(xyz, normals, gripper, c["antipodal_deg"], c["pad_tolerance"]) if c["enabled"] else None
 
 
 def pick_device(device: str) -> torch.device:
@@ -100,11 +115,15 @@ def anchors_nms(affordance: np.ndarray, xyz: np.ndarray, n: int, spacing: float)
     return np.array(chosen, np.int64)
 
 
-def admissible_partners(anchors: np.ndarray, xyz: np.ndarray, normals: np.ndarray, cfg: dict, gripper: Gripper) -> np.ndarray:
-    """(A, P) mask of the partners each anchor may pair with (module docstring's three rules)."""
+def admissible_partners(anchors: np.ndarray, xyz: np.ndarray, normals: np.ndarray, cfg: dict, gripper: Gripper,
+                        check: CloudPairCheck | None = None) -> np.ndarray:
+    """(A, P) mask of the partners each anchor may pair with (module docstring's rules)."""
     dist = np.linalg.norm(xyz[anchors][:, None, :] - xyz[None, :, :], axis=2)
     opposed = normals[anchors] @ normals.T < -np.cos(np.deg2rad(cfg["opposing_normal_deg"]))
-    return (dist >= max(cfg["min_distance"], gripper.min_width)) & (dist <= gripper.max_width) & opposed
+    mask = (dist >= max(cfg["min_distance"], gripper.min_width)) & (dist <= gripper.max_width) & opposed
+    if check is not None:
+        mask &= check.valid_mask(anchors[:, None], np.arange(len(xyz))[None, :])
+    return mask
 
 
 def diverse_top(xyz: np.ndarray, i: np.ndarray, j: np.ndarray, score: np.ndarray, k: int, spacing: float) -> np.ndarray:
@@ -129,8 +148,12 @@ def diverse_top(xyz: np.ndarray, i: np.ndarray, j: np.ndarray, score: np.ndarray
 @torch.no_grad()
 def instance_pairs(model: BridgeNet, affordance: np.ndarray, emb: torch.Tensor, xyz: np.ndarray, normals: np.ndarray, cfg: dict, gripper: Gripper) -> dict[str, np.ndarray]:
     """Ranked, de-duplicated pairs of one instance: i, j, match_prob, score (at most top_k)."""
-    anchors = anchors_nms(affordance, xyz, cfg["n_anchors"], cfg["anchor_spacing"])
-    mask = admissible_partners(anchors, xyz, normals, cfg, gripper)
+    check = cloud_check(xyz, normals, cfg, gripper)
+    anchor_map = affordance if check is None else np.where(check.pad_clear, affordance, -np.inf)
+    anchors = anchors_nms(anchor_map, xyz, cfg["n_anchors"], cfg["anchor_spacing"])
+    if check is not None:
+        anchors = anchors[check.pad_clear[anchors]]
+    mask = admissible_partners(anchors, xyz, normals, cfg, gripper, check)
     if cfg["partner_candidates"] > 0 and mask.any():
         dist = torch.cdist(emb[torch.from_numpy(anchors).to(emb.device)], emb).double().cpu().numpy()
         dist[~mask] = np.inf

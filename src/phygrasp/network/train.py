@@ -10,7 +10,9 @@ and the pair ranking AUC (a positive pair's logit above a negative's, within the
 
 Checkpoints (``phygrasp.network.checkpoint``): ``last.safetensors`` (model, AWL, optimizer, and the
 scheduler and history in its metadata) after every epoch, ``best.safetensors`` (model) whenever
-the validation objective improves. A rerun with the same variant, seed, config and data resumes
+the validation objective improves. The final metrics add the validation pair-ranking AUC per
+negative reason group (``pair_auc_by_group``: do positives outrank the force failures, the pad
+collisions, the non-antipodal and the too-wide pairs?). A rerun with the same variant, seed, config and data resumes
 after the last saved epoch; anything else (or an unreadable checkpoint) restarts from scratch.
 """
 
@@ -57,6 +59,7 @@ DEFAULTS = {
     "embedding": 32,
     "threads": 1,  # one core per variant job: two jobs share the 2 cores far better than 2 threads each
     "eval_batch_size": 16,
+    "negative_reasons": None,  # reason codes of the labelled negatives trained on; None = all kept
 }
 
 
@@ -144,6 +147,8 @@ def train_bridge(variant: str, data: BridgeData, cfg: dict | None, seed: int, ou
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     dev = pick_device(device)
+    all_negatives = data
+    data = data.with_negatives(cfg["negative_reasons"])
     train_idx, val_idx = data.indices("train"), data.indices("val")
     if len(train_idx) == 0:
         raise ValueError("no training instances")
@@ -202,7 +207,34 @@ def train_bridge(variant: str, data: BridgeData, cfg: dict | None, seed: int, ou
             opt_tensors, groups = optimizer_tensors(opt)
             last_meta = {**meta, "history": history, "best": best, "optimizer_groups": groups, "scheduler": sched.state_dict() if sched is not None else None}
             save_checkpoint(out_dir / "last.safetensors", {**_state_tensors(model, awl), **opt_tensors}, last_meta)
-        return final_metrics(out_dir, data, inputs, select_idx, seed, cfg, history, best, trained, train_seconds)
+        return final_metrics(out_dir, all_negatives, inputs, select_idx, seed, cfg, history, best, trained, train_seconds)
+
+
+@torch.no_grad()
+def pair_auc_by_group(model: BridgeNet, inputs: DeviceInputs, data: BridgeData, indices: np.ndarray, batch_size: int) -> dict[str, float]:
+    """Mean within-instance AUC (a positive's symmetrised logit above a negative's, ties 1/2) of
+    every labelled positive against the negatives of each NEGATIVE_GROUPS group (``all`` = every
+    negative), over the instances of ``indices`` that have both; nan where none has."""
+    from phygrasp.grasps.labels import NEGATIVE_GROUPS
+
+    groups = {"all": None, **NEGATIVE_GROUPS}
+    aucs: dict[str, list[float]] = {g: [] for g in groups}
+    for batch, _, emb in predict_points(model, inputs, indices, batch_size):
+        for row, k in enumerate(batch):
+            pos = data.pos_pairs[data.pos_offsets[k] : data.pos_offsets[k + 1]]
+            neg = data.neg_pairs[data.neg_offsets[k] : data.neg_offsets[k + 1]]
+            reason = data.neg_reason[data.neg_offsets[k] : data.neg_offsets[k + 1]]
+            if not len(pos) or not len(neg):
+                continue
+            e = emb[row]
+            logit = [(0.5 * (model.pair_logits(e[p[:, 0]], e[p[:, 1]]) + model.pair_logits(e[p[:, 1]], e[p[:, 0]]))).double().cpu().numpy()
+                     for p in (torch.from_numpy(pos).to(e.device), torch.from_numpy(neg).to(e.device))]
+            for g, codes in groups.items():
+                sel = logit[1] if codes is None else logit[1][np.isin(reason, codes)]
+                if len(sel):
+                    diff = logit[0][:, None] - sel[None, :]
+                    aucs[g].append(float(np.mean((diff > 0) + 0.5 * (diff == 0))))
+    return {g: float(np.mean(v)) if v else float("nan") for g, v in aucs.items()}
 
 
 def final_metrics(out_dir: Path, data: BridgeData, inputs: DeviceInputs, indices: np.ndarray, seed: int, cfg: dict, history: list, best: dict, trained: int, seconds: float) -> dict:
@@ -219,11 +251,13 @@ def final_metrics(out_dir: Path, data: BridgeData, inputs: DeviceInputs, indices
     val = evaluate(model, awl, inputs, data, indices, seed, cfg)
     maps = [aff.double().cpu().numpy() for _, aff, _ in predict_points(model, inputs, indices, cfg["eval_batch_size"], embeddings=False)]
     aff = affordance_metrics_batch(np.concatenate(maps), data.affordance[indices]) if maps else {}
+    by_group = pair_auc_by_group(model, inputs, data, indices, cfg["eval_batch_size"])
     return {
         "best_epoch": best["epoch"],
         "epochs": len(history),
         **{f"val_{k}": v for k, v in val.items()},
         **{f"val_{k}": float(np.nanmean(v)) for k, v in aff.items()},
+        **{f"val_pair_auc.{g}": v for g, v in by_group.items()},
         "final_train_loss": history[-1]["train"]["loss"] if history else float("nan"),
         "n_train": int(len(data.indices("train"))),
         "n_val": int(len(indices)),
