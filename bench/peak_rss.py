@@ -15,17 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
-
-def read_benchmarks(root: Path) -> pd.DataFrame:
-    """One row per benchmark file: rule, job (file stem), max_rss (MiB), s (wall seconds)."""
-    rows = []
-    for path in sorted(root.rglob("*.tsv")):
-        table = pd.read_csv(path, sep="\t", na_values="-")
-        if table.empty or "max_rss" not in table:
-            continue
-        rows.append({"rule": path.stem.split("-", 1)[0], "job": str(path.relative_to(root)),
-                     "max_rss": table["max_rss"].max(), "s": table["s"].max()})
-    return pd.DataFrame(rows, columns=["rule", "job", "max_rss", "s"])
+from phygrasp.profile import read_benchmarks
 
 
 def per_rule(jobs: pd.DataFrame) -> pd.DataFrame:

@@ -6,7 +6,9 @@ Runs bench_force_check, bench_simulation, bench_features and bench_training at m
 after the other, so they do not compete for the cores), times `snakemake -n` on
 configs/paper-scale.yaml, and with --ci the whole workflow on tests/ten_objects.yaml in a temporary
 folder (minutes). Core-hours for the paper-scale dataset (configs/paper-scale.yaml) are each
-stage's measured per-core cost times that stage's work at paper scale. Writes the table as markdown.
+stage's measured per-core cost times that stage's work at paper scale. Writes the table as markdown,
+followed by the default run's time profile (results/tables/time_profile.md from the profile_run
+rule, else computed here from the benchmark files and the newest Snakemake log).
 """
 
 from __future__ import annotations
@@ -25,9 +27,12 @@ from pathlib import Path
 
 import yaml
 
+from phygrasp.profile import load_profile, log_to_profile, profile_table, read_benchmarks
+
 REPO = Path(__file__).resolve().parents[1]
 BENCH = REPO / "bench"
 PAPER = REPO / "configs" / "paper-scale.yaml"
+TIME_PROFILE = REPO / "results" / "tables" / "time_profile.md"  # written by the profile_run rule
 CATEGORIES = 17
 LABELLED = 193_856          # the paper's instances (labelled)
 PAPER_TRAIN, PAPER_TEST = 173_856, 10_000
@@ -108,14 +113,23 @@ def paper_scale() -> dict:
 
 def default_run_peak(root: Path) -> tuple[float, str] | None:
     """Largest max_rss (MiB) of any job of a finished run and that job, from its benchmark files."""
-    sys.path.insert(0, str(BENCH))
-    from peak_rss import read_benchmarks
-
     jobs = read_benchmarks(root).dropna(subset=["max_rss"]) if root.is_dir() else None
     if jobs is None or jobs.empty:
         return None
     top = jobs.loc[jobs["max_rss"].idxmax()]
     return float(top["max_rss"]), f"{top['job']} ({len(jobs)} jobs)"
+
+
+def time_profile(benchmarks: Path) -> str:
+    """The default run's time profile: the profile_run rule's table, else one computed here from
+    ``benchmarks`` and the newest Snakemake log of the repository."""
+    if TIME_PROFILE.is_file():
+        return TIME_PROFILE.read_text()
+    try:
+        profile = load_profile(benchmarks, log_to_profile(REPO))
+    except FileNotFoundError as missing:
+        return f"**Time profile of the run**: no run found ({missing}).\n"
+    return profile_table(profile, f"computed by bench/run_all.py: no {TIME_PROFILE.relative_to(REPO)}")
 
 
 def table(m: dict, p: dict, ci_s: float | None, dag_s: float, peak: tuple[float, str] | None = None) -> list[tuple[str, str, str]]:
@@ -157,7 +171,7 @@ def main() -> None:
     ap.add_argument("--ci", action="store_true", help="also run the whole workflow on the CI subset (minutes)")
     ap.add_argument("--out", type=Path, default=BENCH / "RESULTS.md")
     ap.add_argument("--benchmarks", type=Path, default=REPO / "results" / "benchmarks",
-                    help="benchmark files of a finished default run (peak RSS per job)")
+                    help="benchmark files of a finished default run (peak RSS per job, time profile)")
     args = ap.parse_args()
     m = {"fc": force_check(), "sim": simulation(), "feat": features(), "train": training()}
     with tempfile.TemporaryDirectory() as tmp:
@@ -169,7 +183,7 @@ def main() -> None:
               f"{os.cpu_count()} CPUs (shared: rates are per core where the benchmark measures CPU time). "
               f"Paper scale = configs/paper-scale.yaml: {p['objects']:,} objects, {p['instances']:,} sampled instances, "
               f"{PAPER_TEST:,} test instances x top-{p['top_k']} x {p['methods']} methods simulated.")
-    text = markdown(rows, header)
+    text = markdown(rows, header) + "\n" + time_profile(args.benchmarks)
     args.out.write_text(text)
     print(text)
 

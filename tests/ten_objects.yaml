@@ -13,6 +13,7 @@ features:
     points_per_pass: 256
 network:
   epochs: 2
+  scaling: {enabled: false}   # the data-scaling curve retrains 6 models: default run only
 evaluation:
   contact_graspnet:
     max_objects: 1

@@ -104,9 +104,11 @@ def test_dag_simulates_every_method_and_writes_the_tables(ci_run):
         assert set(trials.reason) <= {"success", "slipped", "broke", "collision_on_approach", "too_wide", "too_narrow", "sim_error"}
     analytical = pd.read_parquet(ci_run / "results/sim/analytical/trials.parquet")
     assert set(analytical.instance_id) == test_ids  # every test instance has positives
-    for table in ("table1", "table2", "table3", "table4_sim"):
+    for table in ("table1", "table1_check", "table2", "table3", "table4_sim"):
         for ext in ("csv", "md", "tex"):
             assert (ci_run / f"results/tables/{table}.{ext}").stat().st_size > 100
+    check = pd.read_csv(ci_run / "results/tables/table1_check.csv")
+    assert list(check.key) == ["contact_graspnet_unchecked", "contact_graspnet", "vgn_unchecked", "vgn", "phygrasp_unchecked", "phygrasp"]
     table1 = pd.read_csv(ci_run / "results/tables/table1.csv")
     assert {"Analytical (upper bound)", "Physics-blind analytical", "Contact-GraspNet (ACRONYM weights)",
             "VGN (retrained on our data)", "PhyGrasp"} <= set(table1.method)
@@ -236,7 +238,8 @@ def test_report_is_self_contained_with_every_figure_and_table_captioned(ci_run):
     snakemake(ci_run, "--report", str(report))
     html = report.read_text(errors="replace")
     assert report.stat().st_size > 200_000  # the figures are embedded, not linked
-    for caption in sorted((REPO / "workflow" / "report").glob("*.rst")):
+    off_in_ci = {"scaling_curve.rst"}  # network.scaling is disabled in tests/ten_objects.yaml
+    for caption in sorted(set((REPO / "workflow" / "report").glob("*.rst")) - {REPO / "workflow" / "report" / n for n in off_in_ci}):
         first_words = " ".join(caption.read_text().split()[:4])
         assert first_words in html, f"caption {caption.name} missing from the report"
     for name in ("table1.md", "table2.md", "table3.md", "table4_sim.md", "summary.md", "dataset_stats.png",

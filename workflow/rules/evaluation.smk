@@ -181,6 +181,7 @@ rule simulate_grasps:
     params:
         from_predictions=lambda wildcards: wildcards.method.removesuffix(UNCHECKED_SUFFIX) in PHYGRASP,
         pair_check=lambda wildcards: PAIR_CHECK if wildcards.method in CHECKED_BASELINES else None,
+        method=lambda wildcards: wildcards.method,
         simulation=SIM_PARAMS,
         gripper=config["gripper"],
         top_k=EVAL["top_k"],
@@ -354,3 +355,39 @@ rule summarise_results:
 
 
 ALL_TARGETS += rules.summarise_results.output
+
+
+# The Snakemake log this invocation writes, for profile_run. Only the main process knows it (a job
+# process that re-reads the Snakefile has none, and inherits it); it travels through the environment
+# rather than params because the path is new each invocation and a changed param reruns the job.
+from phygrasp.profile import SNAKEMAKE_LOG_ENV
+
+if workflow.logger_manager.get_logfile():
+    os.environ[SNAKEMAKE_LOG_ENV] = workflow.logger_manager.get_logfile()[0]
+
+
+def profiled_targets(wildcards):
+    """Every target but the profile's own (read when the DAG is built, after every rule file has
+    added its targets): the profile starts when every other job of the run has finished."""
+    return [target for target in ALL_TARGETS if target not in rules.profile_run.output]
+
+
+rule profile_run:
+    input:
+        profiled_targets,
+    output:
+        table=report("results/tables/time_profile.md", caption="../report/time_profile.rst", category="Tables"),
+        figure=report("results/figures/time_profile.png", caption="../report/time_profile.rst", category="Figures"),
+    params:
+        benchmarks="results/benchmarks",
+    log:
+        "results/logs/evaluation/profile_run.log",
+    benchmark:
+        "results/benchmarks/evaluation/profile_run.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/profile_run.py"
+
+
+ALL_TARGETS += rules.profile_run.output

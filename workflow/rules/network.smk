@@ -21,9 +21,10 @@ rule train_bridge:
     output:
         directory("results/models/{variant}"),
     params:
-        network={k: v for k, v in NET.items() if k not in ("variants", "device")},
+        network={k: v for k, v in NET.items() if k not in ("variants", "device", "scaling")},
         device=NET["device"],
         seed=config["seed"],
+        train_fraction=1.0,
     threads: 1
     priority: CRITICAL_PATH
     log:

@@ -33,3 +33,20 @@ properties:
     uniqueItems: true
     default: null
     description: "reason codes of the labelled negatives the pair classifier trains on (grasps.negative_mix decides what is kept); null = all"
+  scaling:
+    type: object
+    additionalProperties: false
+    description: "the data-scaling curve (results/tables/scaling.md, results/figures/scaling_curve.png): variants retrained on nested seeded fractions of the training set, top-1 simulated and SIM scored on the same test set; the full set is the main run's models"
+    properties:
+      enabled: {type: boolean, default: true}
+      fractions:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        uniqueItems: true
+        default: [0.125, 0.25, 0.5]
+      variants:
+        type: array
+        items: {enum: [full, no_local, no_global, no_language]}
+        uniqueItems: true
+        minItems: 1
+        default: [full, no_language]

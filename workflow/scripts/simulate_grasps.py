@@ -19,7 +19,7 @@ with job(smk, "simulate_grasps") as run:
         owner = dict(zip(instances.column("instance_id").to_pylist(), instances.column("object_id").to_pylist()))
         pairs, checked = methods.check_pairs(pairs, read_table(smk.input.clouds, CLOUDS), owner, p.pair_check, gripper)
         run.log_metrics({f"pair_check.{k}": v for k, v in checked.items()})
-    trials = methods.evaluate(pairs, smk.wildcards.method, instances, read_table(smk.input.objects, OBJECTS),
+    trials = methods.evaluate(pairs, p.method, instances, read_table(smk.input.objects, OBJECTS),
                               Path(smk.input.objects).parent, gripper, p.simulation, Path(smk.input.hulls), p.top_k)
     write_table(trials, smk.output[0], SIM_TRIALS)
     success = trials.column("success").to_pylist()

@@ -20,7 +20,7 @@ from phygrasp.grasps.labels import cloud_arrays
 from phygrasp.rng import rng_for
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -29,7 +29,7 @@ def _pyplot():
     return plt
 
 
-def _save(fig, out_path: Path, dpi: int) -> Path:
+def save_figure(fig, out_path: Path, dpi: int) -> Path:
     import matplotlib.pyplot as plt
 
     out_path = Path(out_path)
@@ -58,7 +58,7 @@ def render_affordance_comparison(grasps: pa.Table, clouds: pa.Table, maps: dict[
     each method's predicted map (``maps``: name -> PREDICTED_AFFORDANCE table), same colour scale.
     Instances missing from the ground truth are skipped; a method without the instance gets an
     empty panel."""
-    plt = _pyplot()
+    plt = pyplot()
     gt_ids = grasps.column("instance_id").to_pylist()
     ids = [i for i in instance_ids if i in set(gt_ids)]
     if not ids:
@@ -77,7 +77,7 @@ def render_affordance_comparison(grasps: pa.Table, clouds: pa.Table, maps: dict[
             if value is not None:
                 draw_cloud(ax, xyz, np.asarray(value, dtype=np.float64))
             ax.set_title(f"{name}\n{iid}" if col == 0 else name, fontsize=7)
-    return _save(fig, out_path, 100)
+    return save_figure(fig, out_path, 100)
 
 
 def success_bars(table_csvs: list[Path]) -> pd.DataFrame:
@@ -99,7 +99,7 @@ def success_bars(table_csvs: list[Path]) -> pd.DataFrame:
 def plot_success_rates(table_csvs: list[Path], out_path: Path) -> Path:
     """A bar chart of ``success_bars``: bars with Wilson 95% error bars per method, grouped by
     column; the paper's rate as a black tick where it reports one."""
-    plt = _pyplot()
+    plt = pyplot()
     bars = success_bars(table_csvs)
     keys = [f"{s}_top{k}" for s, k in COLUMNS]
     methods = list(dict.fromkeys(bars.method))
@@ -118,4 +118,4 @@ def plot_success_rates(table_csvs: list[Path], out_path: Path) -> Path:
     ax.set_ylabel("simulated success (%)")
     ax.set_ylim(0, 100)
     ax.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    return _save(fig, out_path, 110)
+    return save_figure(fig, out_path, 110)

@@ -106,6 +106,21 @@ class BridgeData:
         offsets = np.r_[0, np.cumsum(counts)].astype(np.int64)
         return replace(self, neg_pairs=self.neg_pairs[keep], neg_reason=self.neg_reason[keep], neg_offsets=offsets)
 
+    def with_train_fraction(self, fraction: float, seed: int) -> "BridgeData":
+        """A copy in which only the first ceil(fraction x n) training instances of a seeded
+        permutation, rng_for(seed, "bridge", "train_fraction"), keep split "train"; the rest
+        become "unused". The subsets are nested (a smaller fraction is a prefix of a larger)."""
+        if not 0 < fraction <= 1:
+            raise ValueError(f"train fraction {fraction} outside (0, 1]")
+        if fraction == 1:
+            return self
+        from phygrasp.rng import rng_for
+
+        train = rng_for(seed, "bridge", "train_fraction").permutation(self.indices("train"))
+        split = self.split.copy()
+        split[train[int(np.ceil(fraction * len(train))) :]] = "unused"
+        return replace(self, split=split)
+
     def fingerprint(self) -> str:
         """A short hash of the instance set, splits and shapes (a checkpoint's data identity)."""
         h = hashlib.blake2b(digest_size=8)

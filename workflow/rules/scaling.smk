@@ -1,0 +1,91 @@
+# The data-scaling curve: network variants retrained on nested fractions of the training set,
+# top-1 simulated on the same test set (network.scaling; the full set is the main run's).
+
+SCALING = NET["scaling"]
+SCALED = [v for v in SCALING["variants"] if v in NET["variants"]] if SCALING["enabled"] else []
+
+
+wildcard_constraints:
+    fraction=r"0\.\d+",
+
+
+use rule train_bridge as train_bridge_fraction with:
+    output:
+        directory("results/scaling/{variant}/{fraction}/model"),
+    params:
+        network={k: v for k, v in NET.items() if k not in ("variants", "device", "scaling")},
+        device=NET["device"],
+        seed=config["seed"],
+        train_fraction=lambda wildcards: float(wildcards.fraction),
+    priority: 0
+    log:
+        "results/logs/scaling/train_bridge_fraction-{variant}-{fraction}.log",
+    benchmark:
+        "results/benchmarks/scaling/train_bridge_fraction-{variant}-{fraction}.tsv",
+
+
+use rule predict_grasps as predict_grasps_fraction with:
+    input:
+        **BRIDGE_DATA,
+        model="results/scaling/{variant}/{fraction}/model",
+    output:
+        pairs="results/scaling/{variant}/{fraction}/test.parquet",
+        maps="results/scaling/{variant}/{fraction}/affordance.parquet",
+    priority: 0
+    log:
+        "results/logs/scaling/predict_grasps_fraction-{variant}-{fraction}.log",
+    benchmark:
+        "results/benchmarks/scaling/predict_grasps_fraction-{variant}-{fraction}.tsv",
+
+
+use rule simulate_grasps as simulate_top1_fraction with:
+    input:
+        pairs="results/scaling/{variant}/{fraction}/test.parquet",
+        instances="results/instances/shard-{shard}.parquet",
+        objects="results/objects/shard-{shard}.parquet",
+        meshes="results/objects/meshes/shard-{shard}",
+        hulls="results/sim/hulls/shard-{shard}",
+        clouds="results/clouds/shard-{shard}.parquet",
+        splits="results/splits/splits.parquet",
+    output:
+        "results/scaling/{variant}/{fraction}/sim-{shard}.parquet",
+    params:
+        from_predictions=True,
+        pair_check=None,
+        method=lambda wildcards: f"{wildcards.variant}@{wildcards.fraction}",
+        simulation=SIM_PARAMS,
+        gripper=config["gripper"],
+        top_k=1,
+    log:
+        "results/logs/scaling/simulate_top1_fraction-{variant}-{fraction}-{shard}.log",
+    benchmark:
+        "results/benchmarks/scaling/simulate_top1_fraction-{variant}-{fraction}-{shard}.tsv",
+
+
+rule plot_scaling_curve:
+    input:
+        trials=[shard_paths(f"results/scaling/{v}/{f}/sim-{{shard}}.parquet") for v in SCALED for f in SCALING["fractions"]],
+        maps=[f"results/scaling/{v}/{f}/affordance.parquet" for v in SCALED for f in SCALING["fractions"]],
+        full_trials=[f"results/sim/{'phygrasp' if v == 'full' else 'phygrasp_' + v}/trials.parquet" for v in SCALED],
+        full_maps=[f"results/predictions/{v}/affordance.parquet" for v in SCALED],
+        grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        table=multiext("results/tables/scaling", ".csv", ".md"),
+        figure=report("results/figures/scaling_curve.png", caption="../report/scaling_curve.rst", category="Figures"),
+    params:
+        points=[(v, f) for v in SCALED for f in SCALING["fractions"]],
+        variants=SCALED,
+    log:
+        "results/logs/scaling/plot_scaling_curve.log",
+    benchmark:
+        "results/benchmarks/scaling/plot_scaling_curve.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/plot_scaling_curve.py"
+
+
+if SCALED:
+
+    ALL_TARGETS += rules.plot_scaling_curve.output
