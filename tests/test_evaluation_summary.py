@@ -32,3 +32,13 @@ def test_summary_lists_sizes_and_every_table(tmp_path):
     assert "seed 0" in text and "3 objects, 1 test instances" in text
     assert text.index("Table I:") < text.index("Table III:") < text.index("Table II:")
     assert "| PhyGrasp | test | 1 | 0.5000 | 0.3783 | 0.6000 | 0.7306 | 0.7000 | 0.8545 |" in text
+
+
+def test_summary_ends_with_the_pair_auc_per_negative_reason(tmp_path):
+    sets = {"general": ["a"], "hard": ["a"]}
+    written, _ = tables.write_tables({"phygrasp": trials_of({"a": "1"})}, sets, tmp_path, ["phygrasp"], ["phygrasp"])
+    models = {"full": {"val_pair_auc.all": 0.81234, "val_pair_auc.force": 0.7, "val_pair_auc.pad_collision": float("nan")}}
+    text = summary.write_summary({"table1": written["table1"][0]}, {"objects": 3}, tmp_path / "summary.md", "seed 0", models).read_text()
+    assert text.index("Table I:") < text.index("pair-ranking AUC per negative reason")
+    assert "| Variant | all | force | pad_collision | not_antipodal | too_wide |" in text
+    assert "| full | 0.812 | 0.700 | – | – | – |" in text

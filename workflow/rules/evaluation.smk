@@ -336,6 +336,7 @@ ALL_TARGETS += rules.plot_affordance_comparison.output + rules.plot_success_rate
 rule summarise_results:
     input:
         tables=expand("results/tables/{table}.csv", table=["table1", "table1_check", "table2", "table3", "table4_sim"]),
+        models=expand("results/models/{variant}", variant=NET["variants"]),
         objects="results/objects/objects.parquet",
         instances=shard_paths("results/instances/shard-{shard}.parquet"),
         splits="results/splits/splits.parquet",

@@ -16,6 +16,6 @@ properties:
     properties:
       enabled: {type: boolean, default: true}
       antipodal_deg: {type: number, minimum: 0, maximum: 90, default: 15.0, description: "the closing axis within this of both inward cloud normals (15 < 16.7 deg, the friction cone of the table's least-friction material, mu 0.3)"}
-      pad_tolerance: {type: number, minimum: 0, default: 0.0005, description: "m, a pad touching a cloud point may come this much closer than its radius to other cloud points (else pad_collision)"}
+      pad_tolerance: {type: number, minimum: -0.01, default: 0.0005, description: "m, a pad touching a cloud point may come this much closer than its radius to other cloud points (else pad_collision); negative = demand that much clearance beyond the radius (the cloud is sparser than the surface)"}
   batch_size: {type: integer, minimum: 1, default: 16}
   threads: {type: integer, minimum: 1, default: 1}

@@ -1,3 +1,4 @@
+import json
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -16,6 +17,7 @@ with job(smk, "summarise_results") as run:
              "labelled instances": len(splits), "test instances": len(test), "hard-set instances": int(test.hard.sum())}
     tables = {Path(p).stem: Path(p) for p in smk.input.tables}
     provenance = f"seed {smk.params.seed}, {smk.params.shards} shards, code at commit {git_commit(Path(smk.scriptdir))[:10]} when summarised"
-    path = write_summary(tables, sizes, smk.output[0], provenance)
+    models = {Path(d).name: json.loads((Path(d) / "metrics.json").read_text()) for d in smk.input.models}
+    path = write_summary(tables, sizes, smk.output[0], provenance, models)
     log_parent_artifacts([path])
     run.log_metrics({k.replace(" ", "_"): v for k, v in sizes.items()})

@@ -54,9 +54,27 @@ def side_by_side(csv: Path, kind: str) -> str:
     return "\n".join(lines)
 
 
-def write_summary(tables: dict[str, Path], sizes: dict[str, int], out_path: Path, provenance: str) -> Path:
+def pair_auc_table(model_metrics: dict[str, dict]) -> str:
+    """Markdown: per network variant (name -> its training metrics, ``network.train``), the
+    validation pair-ranking AUC of the positives against all negatives and each reason group's."""
+    from phygrasp.grasps.labels import NEGATIVE_GROUPS
+
+    groups = ["all", *NEGATIVE_GROUPS]
+    lines = ["| Variant | " + " | ".join(groups) + " |", "|---|" + "---:|" * len(groups)]
+    for variant, m in model_metrics.items():
+        lines.append(f"| {variant} | " + " | ".join(_fmt3(m.get(f"val_pair_auc.{g}")) for g in groups) + " |")
+    return "\n".join(lines)
+
+
+def _fmt3(value) -> str:
+    return "–" if value is None or pd.isna(value) else f"{value:.3f}"
+
+
+def write_summary(tables: dict[str, Path], sizes: dict[str, int], out_path: Path, provenance: str,
+                  model_metrics: dict[str, dict] | None = None) -> Path:
     """``out_path``: the dataset ``sizes`` and each of ``tables`` (name -> csv; table1, table2,
-    table1_check, table3, table4_sim) side by side with the paper, headed by ``provenance`` (config, commit)."""
+    table1_check, table3, table4_sim) side by side with the paper, then the pair classifiers'
+    validation AUC per negative reason (``model_metrics``), headed by ``provenance`` (config, commit)."""
     titles = {"table1": ("Table I: simulated grasp success", "success"),
               "table1_check": ("Table I-check: learned methods without and with the cloud-only pair check", "success"),
               "table3": ("Table III: ablations", "success"),
@@ -68,6 +86,9 @@ def write_summary(tables: dict[str, Path], sizes: dict[str, int], out_path: Path
         if name in tables:
             title, kind = titles[name]
             parts.append(f"**{title}**\n\n{side_by_side(tables[name], kind)}")
+    if model_metrics:
+        parts.append("**Pair classifier: validation pair-ranking AUC per negative reason** (a labelled positive's "
+                     f"logit above a negative's, within the instance)\n\n{pair_auc_table(model_metrics)}")
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     out_path.write_text("\n\n".join(parts) + "\n")

@@ -14,7 +14,8 @@ every learned method is checked on the same evidence:
 - pad fit (§1.6 on the cloud): a pad (sphere of ``gripper.contact_radius`` r) touching point i has
   its centre at x_i + r n_i; another cloud point closer than r - ``pad_tolerance`` to it means the
   pad cannot touch at x_i alone (else ``pad_collision``). The cloud is sparser than the mesh (a
-  ~5 mm spacing on our objects), so the test can only miss surface between samples.
+  ~5 mm spacing on our objects), so the test can only miss surface between samples; a negative
+  tolerance demands clearance beyond the pad's radius to make up for it.
 
 Reason codes are tested in the order width, antipodality, pad fit (the first failure is reported).
 """

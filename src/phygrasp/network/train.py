@@ -19,6 +19,7 @@ after the last saved epoch; anything else (or an unreadable checkpoint) restarts
 from __future__ import annotations
 
 import copy
+import json
 import logging
 import math
 import time
@@ -142,7 +143,7 @@ def _try_resume(path: Path, identity: dict, model, awl, opt, sched) -> dict | No
 def train_bridge(variant: str, data: BridgeData, cfg: dict | None, seed: int, out_dir: Path, log_metric: Callable | None = None, device: str = "auto") -> dict:
     """Train ``variant`` on ``data``'s train split (validation on its val split), write
     ``out_dir/{last,best}.safetensors`` (+ .json) and return the final metrics of the best
-    checkpoint. ``log_metric(key, value, step)`` receives per-epoch train/val losses."""
+    checkpoint (also written to ``out_dir/metrics.json``). ``log_metric(key, value, step)`` receives per-epoch train/val losses."""
     cfg = resolve_cfg(cfg)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -207,7 +208,9 @@ def train_bridge(variant: str, data: BridgeData, cfg: dict | None, seed: int, ou
             opt_tensors, groups = optimizer_tensors(opt)
             last_meta = {**meta, "history": history, "best": best, "optimizer_groups": groups, "scheduler": sched.state_dict() if sched is not None else None}
             save_checkpoint(out_dir / "last.safetensors", {**_state_tensors(model, awl), **opt_tensors}, last_meta)
-        return final_metrics(out_dir, all_negatives, inputs, select_idx, seed, cfg, history, best, trained, train_seconds)
+        metrics = final_metrics(out_dir, all_negatives, inputs, select_idx, seed, cfg, history, best, trained, train_seconds)
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True))
+    return metrics
 
 
 @torch.no_grad()
