@@ -107,3 +107,43 @@ def test_blocks_after_the_layer_and_the_lm_head_never_run(tiny_lm):
     finally:
         for h in handles:
             h.remove()
+
+
+def test_sweep_is_extract_language_per_layer_and_last_pools_the_last_real_token(tiny_lm):
+    model, tok = tiny_lm
+    sweep = language.pooled_hidden_states(TEXTS, model, tok, [1, 2, 4], ["mean", "last"], batch_size=3)
+    assert set(sweep) == {(k, p) for k in (1, 2, 4) for p in ("mean", "last")}
+    for k in (1, 2, 4):
+        for pooling in ("mean", "last"):  # one pass for all layers = one stopped pass per layer, bit for bit
+            np.testing.assert_array_equal(sweep[k, pooling], language.extract_language(TEXTS, model, tok, k, 3, pooling))
+        for i, text in enumerate(TEXTS):  # batches of 3 pad the shorter texts on the right
+            ids = tok(text, return_tensors="pt")["input_ids"]
+            with torch.no_grad():
+                alone = model(input_ids=ids, output_hidden_states=True).hidden_states[k][0, -1].numpy()
+            np.testing.assert_allclose(sweep[k, "last"][i], alone, atol=1e-5)
+    assert np.abs(sweep[2, "last"] - sweep[2, "mean"]).max() > 1e-3
+    with pytest.raises(ValueError, match="poolings"):
+        language.extract_language(TEXTS, model, tok, 2, 3, "max")
+
+
+def test_pooling_is_recorded_in_the_metadata(tiny_lm, tmp_path):
+    model, tok = tiny_lm
+    path = tmp_path / "lang-last.parquet"
+    language.write_language_features(path, ["a:0"], language.extract_language(TEXTS[:1], model, tok, 2, 1, "last"), "tiny-llama", 2,
+                                     language.POOLINGS["last"])
+    assert language.read_language_features(path)[2]["pooling"] == "last_nonpad"
+
+
+@pytest.mark.slow
+def test_bundled_model_sweep_holds_the_pipeline_feature_exactly():
+    from phygrasp.language.llm import load_causal_lm
+
+    model, tok, _ = load_causal_lm(None)
+    texts = TEXTS[:4]
+    sweep = language.pooled_hidden_states(texts, model, tok, [4, 19, 30], ["mean", "last"], batch_size=4)
+    np.testing.assert_array_equal(sweep[19, "mean"], language.extract_language(texts, model, tok, language.default_layer(model), 4))
+    for i, text in enumerate(texts):
+        with torch.no_grad():
+            states = model(input_ids=tok(text, return_tensors="pt")["input_ids"], output_hidden_states=True).hidden_states
+        for k in (4, 19, 30):
+            np.testing.assert_allclose(sweep[k, "last"][i], states[k][0, -1].numpy(), rtol=1e-4, atol=1e-4)

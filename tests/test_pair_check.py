@@ -70,6 +70,7 @@ def test_baseline_pairs_are_filtered_in_order_and_reranked():
     kept, counts = check_pairs(pairs, clouds, {"box:0": "box", "box:1": "box"}, {"antipodal_deg": 15.0, "pad_tolerance": 0.0005}, GRIPPER)
     assert kept.schema.equals(RANKED_PAIRS)
     rows = kept.to_pylist()
-    assert [(r["instance_id"], r["rank"]) for r in rows] == [("box:0", 0), ("box:0", 1), ("box:0", 2)]
-    assert [r["score"] for r in rows] == pytest.approx([2 / 3, 1 / 3, 0.0])  # pairs 1, 2, 3 of box:0, in order
+    # box:0 keeps its pairs 1, 2, 3 in order; box:1, none of whose pairs passes, keeps them all
+    assert [(r["instance_id"], r["rank"]) for r in rows] == [("box:0", 0), ("box:0", 1), ("box:0", 2), ("box:1", 0)]
+    assert [r["score"] for r in rows[:3]] == pytest.approx([2 / 3, 1 / 3, 0.0])
     assert counts == {"valid": 3, "too_wide": 0, "too_narrow": 0, "not_antipodal": 2, "pad_collision": 0}

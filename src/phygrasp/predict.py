@@ -109,11 +109,11 @@ def object_cloud(geom: Geometry, transform: np.ndarray, n_points: int, seed: int
     return vertices[pick], normals[pick], pick
 
 
-def language_setup(results: Path, model_path: str | None, layer: int | None) -> tuple[object, object, int]:
-    """(model, tokenizer, layer) matching the training features: the layer and model name come
-    from ``results/features/language``'s metadata when present (``layer`` then must agree or be
-    None), else ``layer`` or the paper's relative depth."""
-    from phygrasp.features.language import default_layer, read_language_features
+def language_setup(results: Path, model_path: str | None, layer: int | None) -> tuple[object, object, int, str]:
+    """(model, tokenizer, layer, pooling) matching the training features: the layer, pooling and
+    model name come from ``results/features/language``'s metadata when present (``layer`` then
+    must agree or be None), else ``layer`` or the paper's relative depth, mean pooling."""
+    from phygrasp.features.language import POOLINGS, default_layer, read_language_features
     from phygrasp.language.llm import load_causal_lm
 
     folder = results / "features" / "language"
@@ -122,12 +122,13 @@ def language_setup(results: Path, model_path: str | None, layer: int | None) -> 
     model, tokenizer, name = load_causal_lm(model_path)
     if recorded is None:
         log.warning("no language features under %s; using %s at layer %s", folder, name, layer)
-        return model, tokenizer, default_layer(model) if layer is None else int(layer)
+        return model, tokenizer, default_layer(model) if layer is None else int(layer), "mean"
     if recorded["model"] != name:
         raise ValueError(f"the bridge network was trained on features of {recorded['model']!r}, loaded {name!r}; pass its path (--language-model)")
     if layer is not None and int(layer) != recorded["layer"]:
         raise ValueError(f"layer {layer} differs from the training features' layer {recorded['layer']}")
-    return model, tokenizer, recorded["layer"]
+    pooling = {v: k for k, v in POOLINGS.items()}[recorded["pooling"]]
+    return model, tokenizer, recorded["layer"], pooling
 
 
 def trained_n_points(results: Path) -> int:
@@ -202,9 +203,9 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
                                                 categories=None if category is None else {object_id: category})
 
     with torch.inference_mode():
-        lm, tokenizer, layer = language_setup(results, language_model, layer)
-        lang = extract_language([text], lm, tokenizer, layer, 1)
-        neutral = neutral_feature(lm, tokenizer, layer) if variant == "no_language" else None
+        lm, tokenizer, layer, pooling = language_setup(results, language_model, layer)
+        lang = extract_language([text], lm, tokenizer, layer, 1, pooling)
+        neutral = neutral_feature(lm, tokenizer, layer, pooling) if variant == "no_language" else None
     got = {"d_language": lang.shape[1], "d_global": global_feat.shape[1], "d_local": local_feat.shape[2]}
     if got != dims:
         raise ValueError(f"feature sizes {got} do not match the bridge network's {dims}")

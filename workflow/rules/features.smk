@@ -105,3 +105,31 @@ rule probe_features:
 
 
 ALL_TARGETS += rules.probe_features.output
+
+
+rule probe_language:
+    input:
+        language=shard_paths("results/language/shard-{shard}.parquet"),
+        features=shard_paths("results/features/language/shard-{shard}.parquet"),
+        instances=shard_paths("results/instances/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        csv="results/features/language_probe.csv",
+        md="results/features/language_probe.md",
+    params:
+        probe=FEAT["language_probe"],
+        language=FEAT["language"],
+        seed=config["seed"],
+    threads: 1
+    log:
+        "results/logs/features/probe_language.log",
+    benchmark:
+        "results/benchmarks/features/probe_language.tsv",
+    conda:
+        "../envs/torch.yaml"
+    script:
+        "../scripts/probe_language.py"
+
+
+if FEAT["language_probe"]["enabled"]:
+    ALL_TARGETS += rules.probe_language.output

@@ -31,11 +31,21 @@ properties:
   language:
     type: object
     additionalProperties: false
-    description: hidden state of a causal LM, mean-pooled over the text's tokens
+    description: hidden state of a causal LM, pooled over the text's tokens
     properties:
       model_path: {type: [string, "null"], default: null, description: null = bundled SmolLM2-135M-Instruct; any local HF model folder or .gguf (e.g. Llama-2-7B)}
       layer: {type: [integer, "null"], minimum: 0, default: null, description: hidden_states index (0 = embeddings); null = the paper's relative depth 20/32 (19 of SmolLM2's 30 blocks)}
       batch_size: {type: integer, minimum: 1, default: 16}
+      pooling: {type: string, enum: [mean, last], default: mean, description: "one feature from a text's token states: mean over its tokens, or the last token's state (with causal attention the only one that has read the whole text); recorded in the files' metadata as mean_nonpad / last_nonpad"}
+  language_probe:
+    type: object
+    additionalProperties: false
+    description: "linear probes (probe_language) of the part the language summary names as most fragile, densest and preferred, from the features of a sweep of layers and poolings and from the pipeline's feature; results/features/language_probe.{csv,md}"
+    properties:
+      enabled: {type: boolean, default: true, description: include probe_language in the default targets}
+      max_instances: {type: integer, minimum: 2, default: 300, description: "train + test instances whose summaries the sweep encodes (a seeded subset, each split keeping its share; a few minutes on one core for SmolLM2, mostly the probe fits); the pipeline's feature is probed on all of them"}
+      layers: {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true, default: [6, 19, 30], description: "hidden_states indices swept (0 = embeddings, at most the model's block count: SmolLM2 has 30); the configured features.language layer is always added"}
+      poolings: {type: array, items: {type: string, enum: [mean, last]}, minItems: 1, uniqueItems: true, default: [mean, last], description: poolings swept (as features.language.pooling); the configured one is always added}
   probe:
     type: object
     additionalProperties: false

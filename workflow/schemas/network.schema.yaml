@@ -10,7 +10,7 @@ properties:
     default: [full, no_local, no_global, no_language]
     description: variants trained and evaluated (full + the paper's ablations)
   device: {enum: [auto, cpu, cuda], default: auto, description: auto = CUDA when present}
-  epochs: {type: integer, minimum: 1, default: 20, description: training epochs (authors 40)}
+  epochs: {type: integer, minimum: 1, default: 40, description: "training epochs (the authors: 40; on the default data 40 beat 20 on the validation split: SIM 0.707 vs 0.679, AUC-Judd 0.879 vs 0.836, pair AUC 0.80 vs 0.78)"}
   batch_size: {type: integer, minimum: 1, default: 64, description: instances per step}
   lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam (max) learning rate}
   onecycle: {type: boolean, default: true, description: OneCycle schedule}

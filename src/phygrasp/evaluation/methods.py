@@ -162,7 +162,8 @@ def check_pairs(pairs: pa.Table, clouds: pa.Table, instance_object: Mapping[str,
                 gripper: Gripper) -> tuple[pa.Table, dict[str, int]]:
     """The pairs of RANKED_PAIRS ``pairs`` that pass the cloud-only check of ``check_cfg``
     (antipodal_deg, pad_tolerance) on their object's CLOUDS row, in their order, ranks renumbered
-    0.. per instance; and the count of pairs per CHECK_REASONS code."""
+    0.. per instance (an instance none of whose pairs passes keeps them all, as the network's
+    inference does); and the count of pairs per CHECK_REASONS code."""
     from phygrasp.grasps.pair_check import CHECK_REASONS, CloudPairCheck
 
     ids = clouds.column("object_id").to_pylist()
@@ -182,7 +183,10 @@ def check_pairs(pairs: pa.Table, clouds: pa.Table, instance_object: Mapping[str,
             checks[oid] = CloudPairCheck(_vecs(clouds.column("xyz")[k]), _vecs(clouds.column("normals")[k]), gripper,
                                          check_cfg["antipodal_deg"], check_cfg["pad_tolerance"])
         reason[rows] = checks[oid].check_contacts(p1[rows], p2[rows])
-    kept = t.filter(pa.array(reason == 0))
+    keep = reason == 0
+    for start, stop in zip([0, *bounds], [*bounds, len(iid)]):
+        keep[start:stop] |= not keep[start:stop].any()
+    kept = t.filter(pa.array(keep))
     counts = {name: int((reason == c).sum()) for c, name in enumerate(CHECK_REASONS)}
     return from_predictions(kept), counts
 

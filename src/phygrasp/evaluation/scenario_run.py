@@ -79,8 +79,8 @@ def phygrasp_predictions(instances: pa.Table, texts: dict[str, str], clouds: pa.
     iids = instances.column("instance_id").to_pylist()
     lang_cfg = params["features"]["language"]
     with torch.inference_mode():
-        lm, tokenizer, layer = language_setup(results_dir, lang_cfg["model_path"], lang_cfg["layer"])
-        lang = extract_language([texts[i] for i in iids], lm, tokenizer, layer, lang_cfg["batch_size"])
+        lm, tokenizer, layer, pooling = language_setup(results_dir, lang_cfg["model_path"], lang_cfg["layer"])
+        lang = extract_language([texts[i] for i in iids], lm, tokenizer, layer, lang_cfg["batch_size"], pooling)
     del lm, tokenizer
     got = {"d_language": lang.shape[1], "d_global": global_feat.shape[1], "d_local": local_feat.shape[2]}
     if got != dims:

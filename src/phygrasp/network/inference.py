@@ -12,8 +12,9 @@ best point among the admissible ones:
 - within the gripper: |p_j - p_i| <= gripper.max_width;
 - with ``pair_check.enabled`` (the default), the pair passes the cloud-only validity check
   (``phygrasp.grasps.pair_check``: width, antipodality within ``antipodal_deg``, pad fit), and
-  anchors are taken only among points where a pad fits. The same check filters the learned
-  baselines' pairs (``phygrasp.evaluation.methods.check_pairs``).
+  anchors are taken only among points where a pad fits; an instance on which no pair passes
+  falls back to the unchecked choice (logged), as a grasp that may fail beats none. The same
+  check filters the learned baselines' pairs (``phygrasp.evaluation.methods.check_pairs``).
 
 The match probability is the sigmoid of the classifier's logit averaged over both finger orders
 (a grasp (i, j) is the grasp (j, i)); ``partner_candidates`` > 0 scores only that many admissible
@@ -154,6 +155,9 @@ def instance_pairs(model: BridgeNet, affordance: np.ndarray, emb: torch.Tensor, 
     if check is not None:
         anchors = anchors[check.pad_clear[anchors]]
     mask = admissible_partners(anchors, xyz, normals, cfg, gripper, check)
+    if check is not None and not mask.any():  # nothing passes the check: the unchecked choice
+        log.info("no pair passes the pair check; unchecked pairs")
+        return instance_pairs(model, affordance, emb, xyz, normals, {**cfg, "pair_check": {**cfg["pair_check"], "enabled": False}}, gripper)
     if cfg["partner_candidates"] > 0 and mask.any():
         dist = torch.cdist(emb[torch.from_numpy(anchors).to(emb.device)], emb).double().cpu().numpy()
         dist[~mask] = np.inf

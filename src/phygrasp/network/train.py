@@ -43,7 +43,7 @@ log = logging.getLogger(__name__)
 ARCH_KEYS = ("hidden", "code", "fused", "local_width", "embedding")
 LOSS_NAMES = ("L_g", "L_emb", "L_match")
 DEFAULTS = {
-    "epochs": 20,
+    "epochs": 40,
     "batch_size": 64,
     "lr": 1e-3,
     "onecycle": True,
