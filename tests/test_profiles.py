@@ -42,20 +42,24 @@ def job_counts(out: str) -> dict[str, int]:
 
 
 def rule_threads() -> dict[str, int]:
-    """{rule: threads} as declared in workflow/rules/*.smk (1 when not declared)."""
-    threads = {}
+    """{rule: threads} as declared in workflow/rules/*.smk (1 when not declared; a ``use rule``
+    copy inherits its rule's)."""
+    threads, copies = {}, []
     for path in (REPO / "workflow" / "rules").glob("*.smk"):
-        for block in re.split(r"^rule ", path.read_text(), flags=re.M)[1:]:
+        text = path.read_text()
+        for block in re.split(r"^rule ", text, flags=re.M)[1:]:
             name = block.split(":", 1)[0].strip()
             found = re.search(r"^\s+threads:\s*(\d+)", block.split("\nrule ")[0], flags=re.M)
             threads[name] = int(found.group(1)) if found else 1
+        copies += re.findall(r"^use rule (\w+) as (\w+)", text, flags=re.M)
+    threads |= {copy: threads[base] for base, copy in copies}
     return threads
 
 
 @pytest.fixture(scope="module")
 def workflow_rules(tmp_path_factory):
     out = snakemake(tmp_path_factory.mktemp("rules"), "--list-rules")
-    return set(re.findall(r"^([a-z_]+)$", out, flags=re.M))
+    return set(re.findall(r"^([a-z_0-9]+)$", out, flags=re.M))
 
 
 @pytest.fixture

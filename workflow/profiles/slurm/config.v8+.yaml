@@ -157,6 +157,34 @@ set-resources:
     mem_mb: 2048
     runtime: 10
     cpus_per_task: 1
+  profile_run:
+    mem_mb: 2048
+    runtime: 10
+    cpus_per_task: 1
+  probe_language:          # one LM pass over a seeded subset, then linear probes
+    mem_mb: 8192
+    runtime: 60
+    cpus_per_task: 1
+  predict_grasps_unchecked:
+    mem_mb: 32768
+    runtime: 240
+    cpus_per_task: 1
+  train_bridge_fraction:   # the scaling curve: at most half the training set each
+    mem_mb: 32768
+    runtime: 1440
+    cpus_per_task: 1
+  predict_grasps_fraction:
+    mem_mb: 32768
+    runtime: 240
+    cpus_per_task: 1
+  simulate_top1_fraction:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  plot_scaling_curve:
+    mem_mb: 4096
+    runtime: 10
+    cpus_per_task: 1
   make_success_tables:
     mem_mb: 2048
     runtime: 15
