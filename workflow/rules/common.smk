@@ -41,3 +41,9 @@ def method_pairs(wildcards):
         root = "predictions-unchecked" if wildcards.method != method else "predictions"
         return f"results/{root}/{PHYGRASP[method]}/test.parquet"
     return f"results/methods/{method}/shard-{wildcards.shard}.parquet"
+
+
+def profiled_targets(wildcards):
+    """Every target but the profile's own (read when the DAG is built, after every rule file has
+    added its targets): the profile starts when every other job of the run has finished."""
+    return [target for target in ALL_TARGETS if target not in rules.profile_run.output]

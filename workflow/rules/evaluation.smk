@@ -367,12 +367,6 @@ if workflow.logger_manager.get_logfile():
     os.environ[SNAKEMAKE_LOG_ENV] = workflow.logger_manager.get_logfile()[0]
 
 
-def profiled_targets(wildcards):
-    """Every target but the profile's own (read when the DAG is built, after every rule file has
-    added its targets): the profile starts when every other job of the run has finished."""
-    return [target for target in ALL_TARGETS if target not in rules.profile_run.output]
-
-
 rule profile_run:
     input:
         profiled_targets,

@@ -3,6 +3,7 @@
 
 SCALING = NET["scaling"]
 SCALED = [v for v in SCALING["variants"] if v in NET["variants"]] if SCALING["enabled"] else []
+METHOD_OF = {variant: method for method, variant in PHYGRASP.items()}  # the main run's simulated method
 
 
 wildcard_constraints:
@@ -66,7 +67,7 @@ rule plot_scaling_curve:
     input:
         trials=[shard_paths(f"results/scaling/{v}/{f}/sim-{{shard}}.parquet") for v in SCALED for f in SCALING["fractions"]],
         maps=[f"results/scaling/{v}/{f}/affordance.parquet" for v in SCALED for f in SCALING["fractions"]],
-        full_trials=[f"results/sim/{'phygrasp' if v == 'full' else 'phygrasp_' + v}/trials.parquet" for v in SCALED],
+        full_trials=[f"results/sim/{METHOD_OF[v]}/trials.parquet" for v in SCALED],
         full_maps=[f"results/predictions/{v}/affordance.parquet" for v in SCALED],
         grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
         splits="results/splits/splits.parquet",
