@@ -270,7 +270,20 @@ def test_decompose_objects_fills_the_cache_once_for_every_later_trial(tmp_path, 
     real = decomposition.decompose_part
     monkeypatch.setattr(decomposition, "decompose_part", lambda mesh, opts: calls.append(1) or real(mesh, opts))
     hulls = tmp_path / "hulls"
-    assert decomposition.decompose_objects(objects, tmp_path / "objects", hulls, {}) == {"objects": 1, "failed": 0}
+    assert decomposition.decompose_objects(objects, tmp_path / "objects", hulls, {}, object_ids=set()) == {"objects": 0, "failed": 0, "skipped": 1}
+    assert calls == [] and not hulls.exists()  # an object no trial touches is never decomposed
+    assert decomposition.decompose_objects(objects, tmp_path / "objects", hulls, {}, object_ids={"b1"}) == {"objects": 1, "failed": 0, "skipped": 0}
     assert len(calls) == 2  # one per part
     files = decomposition.convex_parts(load_parts(tmp_path / "objects", objects.to_pylist()[0]), "b1", hulls, {})
     assert len(calls) == 2 and all(f.exists() for f in files)  # the trial's lookup is a cache hit
+
+
+def test_simulated_objects_are_the_objects_with_a_test_instance():
+    import pyarrow as pa
+
+    from phygrasp.evaluation import evaluation_ids, simulated_object_ids
+
+    splits = pa.table({"instance_id": ["a:0", "a:1", "b:0", "c:0", "c:1"], "object_id": ["a", "a", "b", "c", "c"],
+                       "split": ["train", "test", "val", "train", "train"]})
+    assert simulated_object_ids(splits) == {"a"}
+    assert {i.split(":")[0] for i in evaluation_ids(splits, None, 0)} <= simulated_object_ids(splits)

@@ -153,6 +153,7 @@ rule decompose_objects:
     input:
         objects="results/objects/shard-{shard}.parquet",
         meshes="results/objects/meshes/shard-{shard}",
+        splits="results/splits/splits.parquet",  # only objects with a test instance are simulated
     output:
         directory("results/sim/hulls/shard-{shard}"),
     params:

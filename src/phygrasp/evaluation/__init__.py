@@ -11,6 +11,7 @@
     scenarios.scenario_objects(root, seed, n_variants) / scenario_instances(objects)
                                                                        -> (INSTANCES, texts)
     tables.write_tables(trials, sets, out_dir, ...)                    -> (csv / md / tex paths, metrics)
+    evaluation_ids(splits, max_objects, seed) / simulated_object_ids(splits)
 """
 
 
@@ -28,3 +29,9 @@ def evaluation_ids(splits, max_objects: int | None, seed: int) -> list[str]:
         chosen = {objects[i] for i in np.sort(keep)}
         rows = [r for r in rows if r["object_id"] in chosen]
     return sorted(r["instance_id"] for r in rows)
+
+
+def simulated_object_ids(splits) -> set[str]:
+    """The objects any simulated trial can touch: those with a test instance (every method ranks
+    test instances only), so only their parts need a convex decomposition."""
+    return {r["object_id"] for r in splits.select(["object_id", "split"]).to_pylist() if r["split"] == "test"}

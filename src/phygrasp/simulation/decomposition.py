@@ -128,18 +128,24 @@ def convex_parts(parts: list[trimesh.Trimesh], object_id: str, cache_dir, cfg: d
     return files
 
 
-def decompose_objects(objects, objects_dir, cache_dir, cfg: dict) -> dict:
-    """Fill the hull cache for every object of an OBJECTS table, once, before any trial needs it
-    (so the per-method simulation jobs of a shard never decompose the same object twice). An
-    object that fails is logged and left to the trial, which records ``sim_error``."""
+def decompose_objects(objects, objects_dir, cache_dir, cfg: dict, object_ids=None) -> dict:
+    """Fill the hull cache for the objects of an OBJECTS table (only those in ``object_ids`` when
+    given: the objects that trials will touch), once, before any trial needs it (so the
+    per-method simulation jobs of a shard never decompose the same object twice). An object that
+    fails is logged and left to the trial, which records ``sim_error``; an object left out is
+    decomposed by a trial that needs it after all (``convex_parts`` on a cache miss)."""
     from phygrasp.objects import load_parts
 
+    rows = objects.to_pylist()
+    if object_ids is not None:
+        wanted = set(object_ids)
+        rows = [row for row in rows if row["object_id"] in wanted]
     done, failed = 0, 0
-    for row in objects.to_pylist():
+    for row in rows:
         try:
             convex_parts(load_parts(objects_dir, row), row["object_id"], cache_dir, cfg)
             done += 1
         except Exception:  # one bad mesh must not stop the shard
             log.exception("convex decomposition failed for %s", row["object_id"])
             failed += 1
-    return {"objects": done, "failed": failed}
+    return {"objects": done, "failed": failed, "skipped": len(objects) - len(rows)}
