@@ -5,17 +5,17 @@
 Runs bench_force_check, bench_simulation, bench_features and bench_training at modest sizes (one
 after the other, so they do not compete for the cores), times `snakemake -n` on
 configs/paper-scale.yaml, and with --ci the whole workflow on tests/ten_objects.yaml in a temporary
-folder (minutes). Core-hours for the paper-scale dataset (configs/paper-scale.yaml) are each
-stage's measured per-core cost times that stage's work at paper scale. Writes the table as markdown,
-followed by the default run's time profile (results/tables/time_profile.md from the profile_run
-rule, else computed here from the benchmark files and the newest Snakemake log).
+folder (minutes). Writes the rates as markdown, then the whole paper-scale DAG
+(configs/paper-scale.yaml) in core-hours, rule by rule, scaled from the default run's own benchmark
+files (phygrasp.projection; the benchmarks' small inputs would overstate start-up), then the
+default run's time profile (results/tables/time_profile.md from the profile_run rule, else
+computed here from the benchmark files and the newest Snakemake log).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 import re
@@ -28,14 +28,12 @@ from pathlib import Path
 import yaml
 
 from phygrasp.profile import load_profile, log_to_profile, profile_table, read_benchmarks
+from phygrasp.projection import project, projection_table, run_units, target_units
 
 REPO = Path(__file__).resolve().parents[1]
 BENCH = REPO / "bench"
 PAPER = REPO / "configs" / "paper-scale.yaml"
 TIME_PROFILE = REPO / "results" / "tables" / "time_profile.md"  # written by the profile_run rule
-CATEGORIES = 17
-LABELLED = 193_856          # the paper's instances (labelled)
-PAPER_TRAIN, PAPER_TEST = 173_856, 10_000
 
 
 def run(args: list[str], timeout: float = 3600) -> tuple[str, float]:
@@ -88,27 +86,26 @@ def training() -> dict:
     return {"wall": r["train_loop_instances_per_s"], "per_cpu_s": r["instances_per_cpu_s"], "rss": r["peak_rss_mb"]}
 
 
-def snakemake(workdir: Path, *args: str) -> float:
-    return run([sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile"), "--directory", str(workdir), *args])[1]
+def snakemake(workdir: Path, *args: str) -> tuple[str, float]:
+    return run([sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile"), "--directory", str(workdir), *args])
 
 
-def paper_scale() -> dict:
-    """Sizes of configs/paper-scale.yaml merged over config.yaml, and the work per stage."""
+def job_counts(dry_run: str) -> dict[str, int]:
+    """{rule: jobs} from a dry run's job stats table."""
+    table = dry_run.split("Job stats:")[-1].split("Reasons:")[0]
+    return {k: int(v) for k, v in re.findall(r"^([a-z_0-9]+)\s+(\d+)$", table, flags=re.M) if k != "total"}
+
+
+def config(*overrides: Path) -> dict:
+    """config.yaml with ``overrides`` merged over it in order (as --configfile does), validated."""
     from snakemake.utils import update_config
 
     from phygrasp.config import validate
 
     cfg = yaml.safe_load((REPO / "config.yaml").read_text())
-    update_config(cfg, yaml.safe_load(PAPER.read_text()))
-    cfg = validate(cfg)
-    objects = cfg["objects"]["per_category"] * CATEGORIES
-    instances = objects * cfg["materials"]["configs_per_object"]
-    labelled_per_object = LABELLED / objects
-    test_share = cfg["language"]["split"]["test"]
-    methods = len(cfg["evaluation"]["baselines"]) + len(cfg["network"]["variants"])
-    return {"objects": objects, "instances": instances, "shards": cfg["shards"], "methods": methods,
-            "top_k": cfg["evaluation"]["top_k"], "epochs": cfg["network"]["epochs"],
-            "test_objects": objects * (1 - (1 - test_share) ** labelled_per_object)}
+    for path in overrides:
+        update_config(cfg, yaml.safe_load(path.read_text()))
+    return validate(cfg)
 
 
 def default_run_peak(root: Path) -> tuple[float, str] | None:
@@ -118,6 +115,22 @@ def default_run_peak(root: Path) -> tuple[float, str] | None:
         return None
     top = jobs.loc[jobs["max_rss"].idxmax()]
     return float(top["max_rss"]), f"{top['job']} ({len(jobs)} jobs)"
+
+
+def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int]) -> str:
+    """The paper-scale DAG (``paper_jobs``: its dry run's {rule: jobs}) in core-hours, from the
+    default run whose benchmark files are under ``benchmarks`` (its tables beside them)."""
+    results = benchmarks.parent
+    jobs = read_benchmarks(benchmarks) if benchmarks.is_dir() else None
+    if jobs is None or jobs.empty or not (results / "splits" / "splits.parquet").is_file():
+        return f"**The paper-scale DAG in core-hours**: no finished default run under {results}.\n"
+    here = run_units(results, config())
+    there = target_units(config(PAPER), here)
+    training = jobs[jobs.rule == "train_bridge"]
+    return (f"**The paper-scale DAG in core-hours** (configs/paper-scale.yaml), from the default run's {len(jobs)} jobs. "
+            f"Its training ran {here.train_epochs * len(training) / training.cpu_time.sum():.0f} instance-epochs per CPU-second "
+            f"over its {len(training)} train_bridge jobs (validation, checkpoints and start-up included).\n\n"
+            + projection_table(project(jobs, here, there, paper_jobs), here, there))
 
 
 def time_profile(benchmarks: Path) -> str:
@@ -132,36 +145,30 @@ def time_profile(benchmarks: Path) -> str:
     return profile_table(profile, f"computed by bench/run_all.py: no {TIME_PROFILE.relative_to(REPO)}")
 
 
-def table(m: dict, p: dict, ci_s: float | None, dag_s: float, peak: tuple[float, str] | None = None) -> list[tuple[str, str, str]]:
-    """(quantity, measured, paper-scale core-hours or ratio) rows."""
-    trials = PAPER_TEST * p["top_k"] * p["methods"]
-    sim_core_h = (trials / m["sim"]["warm"] + p["test_objects"] * m["sim"]["cold_s_per_object"]) / 3600
-    rows = [
+def table(m: dict, ci_s: float | None, dag_s: float, shards: int, peak: tuple[float, str] | None = None) -> list[tuple[str, str, str]]:
+    """(quantity, measured, note) rows."""
+    return [
         ("labelling pairs/s, ours (screens + clarabel)", f"{m['fc']['ours']:.0f}", f"{m['fc']['ours'] / m['fc']['cvxpy']:.0f}x the cvxpy path"),
         ("labelling pairs/s, ours, 1 thread", f"{m['fc']['ours_1t']:.0f}", f"{m['fc']['ours_1t'] / m['fc']['cvxpy']:.0f}x the cvxpy path"),
         ("labelling pairs/s, one cvxpy problem per pair", f"{m['fc']['cvxpy']:.1f}", "1x"),
-        ("labelling s/instance, 1 thread (end to end)", f"{m['fc']['s_per_instance']:.3f}",
-         f"{p['instances'] * m['fc']['s_per_instance'] / 3600:.1f} core-h ({p['instances']:,} instances)"),
-        ("simulation trials/s per core (warm hulls)", f"{m['sim']['warm']:.1f}",
-         f"{sim_core_h:.1f} core-h ({trials:,} trials + {p['test_objects']:,.0f} cold decompositions of {m['sim']['cold_s_per_object']:.1f} s)"),
-        (f"vision extraction objects/s ({m['feat']['vision_threads']} threads)", f"{m['feat']['vision']:.1f}",
-         f"{p['objects'] * m['feat']['vision_threads'] / m['feat']['vision'] / 3600:.1f} core-h ({p['objects']:,} objects)"),
-        (f"language extraction instances/s ({m['feat']['language_threads']} threads)", f"{m['feat']['language']:.1f}",
-         f"{p['instances'] * m['feat']['language_threads'] / m['feat']['language'] / 3600:.1f} core-h ({p['instances']:,} instances)"),
-        ("training instances/s (wall, 1 thread)", f"{m['train']['wall']:.1f}", ""),
-        ("training instances per CPU-second", f"{m['train']['per_cpu_s']:.1f}",
-         f"{PAPER_TRAIN * p['epochs'] * 4 / m['train']['per_cpu_s'] / 3600:.1f} core-h (4 variants x {p['epochs']} epochs x {PAPER_TRAIN:,})"),
-        (f"snakemake -n on paper scale ({p['shards']} shards), s", f"{dag_s:.1f}", "target <= 15 s"),
+        ("labelling s/instance, 1 thread (end to end)", f"{m['fc']['s_per_instance']:.3f}", ""),
+        ("simulation trials/s per core (warm hulls)", f"{m['sim']['warm']:.1f}", ""),
+        ("simulation: cold convex decomposition s per object", f"{m['sim']['cold_s_per_object']:.1f}", ""),
+        (f"vision extraction objects/s ({m['feat']['vision_threads']} threads)", f"{m['feat']['vision']:.1f}", ""),
+        (f"language extraction instances/s ({m['feat']['language_threads']} threads)", f"{m['feat']['language']:.1f}", ""),
+        ("training loop instances/s (wall, 1 thread)", f"{m['train']['wall']:.1f}", "the loop alone"),
+        ("train_bridge instance-epochs per CPU-second (small bench)", f"{m['train']['per_cpu_s']:.1f}",
+         "1 epoch of a few dozen instances: start-up and validation dominate; the projection below uses the default run's jobs"),
+        (f"snakemake -n on paper scale ({shards} shards), s", f"{dag_s:.1f}", "target <= 15 s"),
         ("CI subset end to end (tests/ten_objects.yaml, 2 cores), s", f"{ci_s:.0f}" if ci_s is not None else "not run (--ci)", ""),
-        ("peak RSS MB: vision / language / training bench", f"{m['feat']['vision_rss']:.0f} / {m['feat']['language_rss']:.0f} / {m['train']['rss']:.0f}", "limit 4096 per job"),
+        ("peak RSS MB: vision / language / training bench", f"{m['feat']['vision_rss']:.0f} / {m['feat']['language_rss']:.0f} / {m['train']['rss']:.0f}", "limit 2048 per job"),
         ("peak RSS MB of any job, default run (results/benchmarks)", f"{peak[0]:.0f}" if peak else "no run found",
-         f"{peak[1]}; limit 4096" if peak else ""),
+         f"{peak[1]}; limit 2048" if peak else ""),
     ]
-    return rows
 
 
 def markdown(rows, header: str) -> str:
-    lines = [header, "", "| quantity | measured | paper scale (core-hours) / ratio |", "|---|---:|---|"]
+    lines = [header, "", "| quantity | measured | note |", "|---|---:|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     return "\n".join(lines) + "\n"
 
@@ -171,19 +178,17 @@ def main() -> None:
     ap.add_argument("--ci", action="store_true", help="also run the whole workflow on the CI subset (minutes)")
     ap.add_argument("--out", type=Path, default=BENCH / "RESULTS.md")
     ap.add_argument("--benchmarks", type=Path, default=REPO / "results" / "benchmarks",
-                    help="benchmark files of a finished default run (peak RSS per job, time profile)")
+                    help="benchmark files of a finished default run (its tables beside them: peak RSS, projection, time profile)")
     args = ap.parse_args()
     m = {"fc": force_check(), "sim": simulation(), "feat": features(), "train": training()}
     with tempfile.TemporaryDirectory() as tmp:
-        dag_s = snakemake(Path(tmp) / "dag", "-n", "--quiet", "--configfile", str(PAPER))
-        ci_s = snakemake(Path(tmp) / "ci", "--cores", "2", "--configfile", str(REPO / "tests" / "ten_objects.yaml")) if args.ci else None
-    p = paper_scale()
-    rows = table(m, p, ci_s, dag_s, default_run_peak(args.benchmarks))
+        dry_run, dag_s = snakemake(Path(tmp) / "dag", "-n", "--configfile", str(PAPER))
+        ci_s = snakemake(Path(tmp) / "ci", "--cores", "2", "--configfile", str(REPO / "tests" / "ten_objects.yaml"))[1] if args.ci else None
+    shards = config(PAPER)["shards"]
+    rows = table(m, ci_s, dag_s, shards, default_run_peak(args.benchmarks))
     header = (f"Generated by `bench/run_all.py{' --ci' if args.ci else ''}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
-              f"{os.cpu_count()} CPUs (shared: rates are per core where the benchmark measures CPU time). "
-              f"Paper scale = configs/paper-scale.yaml: {p['objects']:,} objects, {p['instances']:,} sampled instances, "
-              f"{PAPER_TEST:,} test instances x top-{p['top_k']} x {p['methods']} methods simulated.")
-    text = markdown(rows, header) + "\n" + time_profile(args.benchmarks)
+              f"{os.cpu_count()} CPUs (shared: rates are per core where the benchmark measures CPU time).")
+    text = "\n".join([markdown(rows, header), paper_scale_projection(args.benchmarks, job_counts(dry_run)), time_profile(args.benchmarks)])
     args.out.write_text(text)
     print(text)
 
