@@ -1,5 +1,8 @@
 # Shared helpers for all rule files.
 from phygrasp import tracking
+from phygrasp.grasps.labels import label_error_warning
+from phygrasp.schemas import REJECTS, read_tables
+from phygrasp.simulation.decomposition import settings as decomposition_settings
 
 SHARDS = list(range(config["shards"]))
 # Priority of the jobs on the path to training (objects -> materials -> labels -> language -> features ->
@@ -31,6 +34,15 @@ def start_tracking():
 def end_tracking(status):
     if config["tracking"]["enabled"]:
         tracking.end_invocation(status)
+
+
+def warn_label_errors():
+    """The run's last word when any instance ended as label_error (a labelling bug), over the
+    grasps rejects that exist; called by the Snakefile's onsuccess and onerror."""
+    paths = [p for p in shard_paths("results/grasps/rejects-{shard}.parquet") if os.path.exists(p)]
+    warning = label_error_warning(read_tables(paths, REJECTS))
+    if warning:
+        print(f"WARNING: {warning}", file=sys.stderr)
 
 
 def method_pairs(wildcards):

@@ -11,6 +11,8 @@ UNCHECKED_SUFFIX = "_unchecked"
 UNCHECKED = [m + UNCHECKED_SUFFIX for m in LEARNED] if PAIR_CHECK["enabled"] and EVAL["compare_pair_check"] else []
 METHODS = EVAL["baselines"] + list(PHYGRASP) + UNCHECKED
 SIM_PARAMS = config["simulation"] | {"gravity": config["gravity"]}
+# the decomposition's own settings only: changing a trial setting never decomposes a mesh again
+DECOMPOSITION_PARAMS = decomposition_settings(config["simulation"])
 CGN = {k: v for k, v in EVAL["contact_graspnet"].items() if k != "max_objects"}
 
 
@@ -157,7 +159,7 @@ rule decompose_objects:
     output:
         directory("results/sim/hulls/shard-{shard}"),
     params:
-        simulation=SIM_PARAMS,
+        decomposition=DECOMPOSITION_PARAMS,
     log:
         "results/logs/evaluation/decompose_objects-{shard}.log",
     benchmark:
