@@ -92,8 +92,26 @@ def test_com_offset_needs_torsion(screen):
         np.testing.assert_allclose(r.squeeze, max(m * G0 / (2 * mu), m * G0 * d / (2 * gamma)), rtol=1e-6)
     r = check(checker, side_pair(y=-0.2), mu, 1e5, m)  # 0.3 kg, 20 cm off the jaw: needs 132 N
     assert r.code[0] == CODE["grip_force_exceeded"]
-    # without friction nothing holds (certificate of infeasibility, or the proof of the bound)
-    assert check(checker, side_pair(), 0.0, 1e5, m).code[0] == CODE["force_infeasible"]
+
+
+def vertical_pair(half_height=0.03):
+    """Contacts on the bottom and top faces of a box, closing upwards through the origin."""
+    z = np.array([[0.0, 0.0, 1.0]])
+    return -half_height * z, -z, half_height * z, z, z
+
+
+@pytest.mark.parametrize("screen", [True, False])
+def test_vertical_axis_needs_half_the_weight_and_frictionless_contacts_are_refused(screen):
+    """Axis vertical through the COM: the upper finger cannot pull, so s* = m g / 2 (0.5 kg is
+    held at 20 N, 5 kg is not). With mu = 0 the cone no longer keeps fn >= 0: refused, not solved."""
+    checker = ForceChecker(Gripper(grip_force=20), disturbance_gravities(G0, 0), screen=screen)
+    light = check(checker, vertical_pair(), 0.5, 1e5, 0.5)
+    assert light.code[0] == CODE["feasible"]
+    np.testing.assert_allclose(light.squeeze, 0.5 * G0 / 2, rtol=1e-6)
+    assert check(checker, vertical_pair(), 0.5, 1e5, 5.0).code[0] == CODE["grip_force_exceeded"]
+    for mu in (0.0, [0.5, 0.0], -0.1):
+        with pytest.raises(ValueError, match="friction must be > 0"):
+            check(checker, vertical_pair(), mu, 1e5, 0.5)
 
 
 @pytest.mark.parametrize("screen", [True, False])
@@ -116,7 +134,7 @@ def test_bounds_bracket_every_wrench_and_the_joint_squeeze_is_their_max():
     K-wrench check returns s* = max_k s_k*: the decomposition of docs/force-model.md §5."""
     grip = Gripper(grip_force=1e4)  # nothing exceeds: every s* is computed
     gravities = disturbance_gravities(G0, 10)
-    probs = [p for p in random_problems(120, seed=2) if p["mu"].min() > 0]
+    probs = random_problems(120, seed=2)
     joint = ForceChecker(grip, gravities)
     per_k = [ForceChecker(grip, g[None], screen=False) for g in gravities]
     n_finite_u = 0
@@ -164,13 +182,14 @@ def test_matches_independent_cvxpy_formulation():
     assert np.mean((code == "feasible") == (ref_code == "feasible")) >= 0.99
     assert np.mean(code == ref_code) >= 0.99
     counts = {c: int(np.sum(ref_code == c)) for c in set(ref_code)}
-    assert counts["feasible"] > 60 and counts["grip_force_exceeded"] > 30 and counts["fragility_exceeded"] > 30 and counts.get("force_infeasible", 0) > 0
+    assert counts["feasible"] > 60 and counts["grip_force_exceeded"] > 30 and counts["fragility_exceeded"] > 30
+    assert "force_infeasible" not in counts  # with mu > 0 every antipodal pair holds at some squeeze
     both = (code == "feasible") & (ref_code == "feasible")
     np.testing.assert_allclose([r.squeeze[0] for r, b in zip(got, both) if b], [w[1] for w, b in zip(want, both) if b], rtol=1e-4)
 
 
 def test_reused_solver_matches_fresh_solver_in_any_order():
-    probs = random_problems(40, seed=5, mu0_share=0)
+    probs = random_problems(40, seed=5)
     args = [stacked(probs, k) for k in ("p1", "n1", "p2", "n2", "axis", "mu")]
     fmax = np.full((40, 2), 30.0)
     a = ForceChecker(Gripper(), disturbance_gravities(G0, 10))
@@ -187,8 +206,19 @@ def test_reused_solver_matches_fresh_solver_in_any_order():
     np.testing.assert_array_equal(first.squeeze, alone.squeeze)
 
 
+def test_no_candidates_give_an_empty_result():
+    """An instance whose candidates all fail the geometric screens hands check() none (issue 17:
+    its margins step then ended as label_error, KeyError 'idx')."""
+    checker = ForceChecker(Gripper(), disturbance_gravities(G0, 10))
+    none = np.zeros((0, 3))
+    for margins in (False, True):
+        r = checker.check(none, none, none, none, none, np.zeros((0, 2)), np.zeros((0, 2)), 0.5, np.zeros(3), margins=margins)
+        assert r.code.shape == r.squeeze.shape == r.utilisation.shape == (0,) and r.n_solves == 0
+        assert checker.fill_squeeze(r, np.zeros(0, dtype=np.int64)).size == 0
+
+
 def test_bad_data_and_non_convergence_are_never_positive():
-    probs = random_problems(60, seed=8, mu0_share=0)
+    probs = random_problems(60, seed=8)
     args = [stacked(probs, k) for k in ("p1", "n1", "p2", "n2", "axis", "mu")]
     fmax = np.full((60, 2), 1e3)
     grav = disturbance_gravities(G0, 10)

@@ -103,18 +103,16 @@ def tilt(v: np.ndarray, angle: np.ndarray, rng: np.random.Generator) -> np.ndarr
     return np.cos(angle)[:, None] * v + np.sin(angle)[:, None] * w
 
 
-def random_problems(n: int, seed: int, mu0_share: float = 0.03) -> list[dict]:
+def random_problems(n: int, seed: int) -> list[dict]:
     """Random antipodal force-check problems (geometry, friction, limits, mass, COM) that mix
     feasible and infeasible decisions: axis anywhere, normals up to 97 % of the friction angle off
-    it, 0.03-3 kg, COM about a cm off the jaw, limits from 10 N to 1 kN; a share with mu = 0."""
+    it, 0.03-3 kg, COM about a cm off the jaw, limits from 10 N to 1 kN."""
     rng = np.random.default_rng(seed)
     axis = rng.normal(size=(n, 3))
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     p1 = rng.normal(scale=0.05, size=(n, 3))
     p2 = p1 + rng.uniform(0.01, 0.12, (n, 1)) * axis
     mu = rng.uniform(0.15, 0.9, (n, 2))
-    zero = rng.random(n) < mu0_share
-    mu[zero] = 0.0
     u1 = tilt(axis, rng.uniform(0, 0.97, n) * np.arctan(mu[:, 0]), rng)
     u2 = tilt(-axis, rng.uniform(0, 0.97, n) * np.arctan(mu[:, 1]), rng)
     mass = np.exp(rng.uniform(np.log(0.03), np.log(3.0), n))

@@ -87,6 +87,18 @@ def test_unknown_material_name_is_refused():
         load_materials(names=["steel", "unicorn"])
 
 
+def test_frictionless_materials_are_refused_by_name(tmp_path):
+    """mu <= 0 (or missing) would let the force check's fingers pull (issue 17): refused, naming
+    each such material; the others of the table load."""
+    path = tmp_path / "materials.csv"
+    path.write_text("material,friction,density,fragility\nsteel,0.45,7850,5\nice,0.0,917,2\nteflon,-0.04,2200,3\nfog,,1,1\n")
+    with pytest.raises(ValueError, match="friction must be > 0") as refused:
+        load_materials(path)
+    assert all(name in str(refused.value) for name in ("ice", "teflon", "fog")) and "steel" not in str(refused.value)
+    path.write_text("material,friction,density,fragility\nsteel,0.45,7850,5\nice,0.02,917,2\n")
+    assert load_materials(path).friction.to_dict() == {"steel": 0.45, "ice": 0.02}
+
+
 def test_instances_do_not_depend_on_the_shard_count(tmp_path):
     data = tmp_path / "data"
     for i in range(7):

@@ -37,9 +37,14 @@ def load_materials(path: str | Path | None = None, names: list[str] | None = Non
     table = table.set_index("material")
     if table.index.duplicated().any():
         raise ValueError(f"{source}: duplicate materials {sorted(table.index[table.index.duplicated()])}")
-    bad = table[(table.friction <= 0) | (table.density <= 0) | ~table.fragility.isin(FRAGILITY_WORDS)]
+    # the force model's friction cone keeps fingers pushing only for mu > 0, and without friction a
+    # parallel jaw holds nothing but a load exactly along its axis (docs/force-model.md §2)
+    frictionless = table[~(table.friction > 0)]
+    if len(frictionless):
+        raise ValueError(f"{source}: friction must be > 0, got {frictionless.friction.to_dict()}")
+    bad = table[~(table.density > 0) | ~table.fragility.isin(FRAGILITY_WORDS)]
     if len(bad):
-        raise ValueError(f"{source}: invalid rows for {list(bad.index)} (friction, density > 0; fragility 1..5)")
+        raise ValueError(f"{source}: invalid rows for {list(bad.index)} (density > 0; fragility 1..5)")
     if names:
         unknown = sorted(set(names) - set(table.index))
         if unknown:

@@ -275,7 +275,7 @@ class ForceChecker:
 
     def check(self, p1, n1, p2, n2, axis, mu, fmax, mass: float, com, margins: bool = True) -> ForceResult:
         """Force-check M antipodal candidates: contacts p1/p2 (M,3) with outward normals n1/n2,
-        unit closing ``axis`` (M,3) with p2 - p1 along it, friction ``mu`` (M,2) and max normal
+        unit closing ``axis`` (M,3) with p2 - p1 along it, friction ``mu`` (M,2; > 0) and max normal
         force ``fmax`` (M,2) of the contacted parts, object ``mass`` (kg) and ``com`` (3,).
         With ``margins`` the exact s* of every feasible candidate is computed too (else only
         where solves gave it; see ``fill_squeeze``)."""
@@ -286,8 +286,6 @@ class ForceChecker:
             # a solver shared between calls would make results depend on what was solved before;
             # one build per call (= per instance) keeps every instance's labels order-independent
             prob.solver = None
-        if M == 0:
-            return res
         F, K = self.gripper.grip_force, self.K
         p1, n1, p2, n2, axis = (np.asarray(a, dtype=np.float64) for a in (p1, n1, p2, n2, axis))
         mu = np.asarray(mu, dtype=np.float64)
@@ -396,8 +394,12 @@ class ForceChecker:
         return np.array(failed, dtype=np.int64)
 
     def _check_contract(self, p1, n1, p2, n2, axis, mu, finite):
-        """check() is only valid for antipodal pairs whose contacts lie on the closing axis."""
+        """check() is only valid for mu > 0 and antipodal pairs whose contacts lie on the closing
+        axis. For mu <= 0 the friction cone no longer implies fn >= 0, so the SOCPs would let a
+        finger pull (docs/force-model.md §2)."""
         f = finite
+        if (mu[f] <= 0).any():
+            raise ValueError(f"friction must be > 0 at every contact, got mu = {np.unique(mu[f][mu[f] <= 0]).tolist()}")
         d = p2[f] - p1[f]
         off = np.linalg.norm(np.cross(d, axis[f]), axis=1)
         bad = (off > 1e-9 * (1.0 + np.linalg.norm(d, axis=1))) | (np.einsum("ij,ij->i", d, axis[f]) < 0)

@@ -96,7 +96,10 @@ class PartUnion:
         from the point (negative: behind it)."""
         lead = 1.01 * self.diagonal
         origins = points - lead * directions
-        loc, ray, tri = self.mesh.ray.intersects_location(origins, directions, multiple_hits=True)
+        # trimesh stops after max_hits steps per ray (default 100: a ray through 120 stacked parts
+        # lost its exit); a line meets each face at most once, so 2 x faces only stops a runaway loop
+        tri, ray, loc = self.mesh.ray.intersects_id(origins, directions, multiple_hits=True,
+                                                    max_hits=2 * len(self.mesh.faces), return_locations=True)
         ray = np.asarray(ray, dtype=np.int64)
         tri = np.asarray(tri, dtype=np.int64)
         loc = np.asarray(loc, dtype=np.float64).reshape(-1, 3)

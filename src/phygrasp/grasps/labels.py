@@ -3,6 +3,7 @@
     sample_clouds(objects_table, objects_dir, n_points, seed)            -> CLOUDS table
     label_instances(instances, objects_table, objects_dir, clouds, gripper, params, seed)
                                                                          -> (GRASPS, REJECTS, summary)
+    label_error_warning(rejects)                                         -> warning text or None
 
 Per instance: ``n_samples`` candidates (candidates.py), force check of the geometrically valid
 ones (forces.py), then up to ``max_pairs`` positives (feasible) and ``max_pairs`` negatives, each a
@@ -11,7 +12,9 @@ group (``force`` = the candidates that reached the force check and failed it; th
 rejects ``pad_collision``, ``not_antipodal``, ``too_wide``) gets its share of ``max_pairs``, a
 group with too few candidates leaves its share to the others in the mix's order; every negative
 keeps its reason code. solver_failure and ray-degeneracy candidates are never pairs.
-Instances with fewer than ``min_positives`` feasible candidates are rejected.
+Instances with fewer than ``min_positives`` feasible candidates are rejected (too_few_positives,
+also when no candidate passes the geometric screens); ``label_error`` is left for crashes, i.e.
+bugs, and ``label_error_warning`` names them.
 The exact least squeeze (for the margin) is solved only for the kept positives; a positive whose
 margin solve fails becomes solver_failure and is replaced from the remaining feasible ones.
 """
@@ -166,7 +169,24 @@ def label_instances(
     for r in rows:
         for k in ("_counts", "_n_solves", "_solve_time", "_statuses"):
             r.pop(k)
-    return _to_table(rows, GRASPS), _to_table(rejects, REJECTS), summary
+    rejects = _to_table(rejects, REJECTS)
+    warning = label_error_warning(rejects)
+    if warning:
+        log.warning(warning)
+    return _to_table(rows, GRASPS), rejects, summary
+
+
+def label_error_warning(rejects: pa.Table, n_examples: int = 3) -> str | None:
+    """A warning naming the ``label_error`` rows of a grasps REJECTS table, or None without any.
+    Every other reject reason is a property of the instance; label_error means labelling crashed
+    (a bug), so a run must not end without saying so."""
+    errors = [r for r in rejects.to_pylist() if r["reason"] == "label_error"]
+    if not errors:
+        return None
+    details = Counter(r["detail"] for r in errors).most_common(n_examples)
+    return (f"{len(errors)} instance(s) ended as label_error, a labelling bug rather than a property of "
+            f"the instance (e.g. {', '.join(r['id'] for r in errors[:n_examples])}; see the label_grasps logs). "
+            "Most common: " + "; ".join(f"{n} x {d}" for d, n in details))
 
 
 def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checker: ForceChecker, params: dict, seed: int):
@@ -180,8 +200,8 @@ def label_instance(union: PartUnion, cloud, inst: dict, gripper: Gripper, checke
     if not (len(friction) == len(fmax) == len(pref) == union.n_parts):
         raise ValueError(f"{iid}: per-part lists do not match the object's {union.n_parts} parts")
     mass, com = float(inst["mass"]), np.asarray(inst["com"], dtype=np.float64)
-    physical = np.isfinite(mass) and mass > 0 and np.all(np.isfinite(com)) and np.all(np.isfinite(friction) & (friction >= 0)) and np.all(fmax > 0)
-    if not physical:  # never hand NaNs or nonsense to the solver
+    physical = np.isfinite(mass) and mass > 0 and np.all(np.isfinite(com)) and np.all(np.isfinite(friction) & (friction > 0)) and np.all(fmax > 0)
+    if not physical:  # never hand NaNs or nonsense to the solver (it refuses mu <= 0 outright)
         detail = f"mass {mass}, com {com.tolist()}, friction {friction.tolist()}, max force {fmax.tolist()}"
         return None, {"reason": "bad_instance", "detail": detail, "_counts": {}, "_n_solves": 0, "_solve_time": 0.0, "_statuses": {}}
     rng = rng_for(seed, STAGE, iid)
