@@ -156,7 +156,7 @@ def test_zero_area(run):
 
 
 def test_a_100k_face_mesh_is_labelled(tmp_path):
-    """A 110k-face sphere of 3 cm radius (~8 s: writing and reading the mesh dominates)."""
+    """A 110k-face sphere of 3 cm radius (about 5 s on 2 cores: writing and reading the mesh dominate)."""
     sphere = trimesh.creation.uv_sphere(radius=0.03, count=[170, 170])
     sphere.apply_translation((0, 0, 0.03))
     assert len(sphere.faces) > 100_000
