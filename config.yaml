@@ -10,7 +10,7 @@ tracking:
   experiment: phygrasp
 
 objects:
-  source: synthetic        # synthetic (embedded generator) | partnet
+  source: synthetic        # synthetic (embedded generator) | partnet | meshes (objects.meshes: a folder of mesh files)
   partnet_root: null       # path to PartNet data_v0 when source is partnet
   categories: null         # null = all
   per_category: 12        # 17 categories x 12 = 204 objects, x 12 configs = 2,448 instances

@@ -18,6 +18,9 @@ def test_defaults_fill_every_section():
 def test_shipped_config_and_ci_subset_are_valid():
     cfg = config.load(REPO / "config.yaml", REPO / "tests" / "ten_objects.yaml")
     assert len(cfg["objects"]["categories"]) == 10 and cfg["objects"]["per_category"] == 1
+    meshes = config.load(REPO / "config.yaml", REPO / "tests" / "ten_objects.yaml", REPO / "tests" / "ten_meshes.yaml")
+    assert meshes["objects"]["source"] == "meshes" and meshes["objects"]["categories"] is None
+    assert meshes["objects"]["meshes"] == {"root": "scans", "manifest": None, "parts": "groups", "units": "auto", "up": "auto"}
 
 
 @pytest.mark.parametrize("bad, key", [
@@ -27,6 +30,8 @@ def test_shipped_config_and_ci_subset_are_valid():
     ({"materials": {"preference_fraction": 1.5}}, "materials.preference_fraction"),
     ({"objects": {"source": "shapenet"}}, "objects.source"),
     ({"objects": {"source": "partnet"}}, "objects.partnet_root"),
+    ({"objects": {"source": "meshes"}}, "objects.meshes.root"),
+    ({"objects": {"meshes": {"units": "inch"}}}, "objects.meshes.units"),
     ({"shards": 0}, "shards"),
 ])
 def test_bad_values_are_refused_naming_the_key(bad, key):

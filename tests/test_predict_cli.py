@@ -16,17 +16,21 @@ from trained_results import make_trained_results
 from vision_checkpoints import official_checkpoints
 
 from phygrasp.gripper import Gripper
-from phygrasp.predict import load_geometry, object_cloud, pca_normals, to_object_frame
+from phygrasp.objects.frames import object_frame
+from phygrasp.predict import load_geometry, object_cloud, pca_normals
 
 TEXT = "the body is ripe and fragile, grasp the handle"
 LAYER = 5  # recorded in the language features' metadata; the CLI must use it, not the default 19
 
 
-def _mug() -> trimesh.Trimesh:
+def _mug_parts():
     from phygrasp.objects.generator import generate_object
 
-    obj = generate_object("mug", 0, seed=0)
-    return trimesh.util.concatenate([mesh for _, leaves in obj.parts for _, mesh in leaves])
+    return generate_object("mug", 0, seed=0).parts
+
+
+def _mug() -> trimesh.Trimesh:
+    return trimesh.util.concatenate([mesh for _, leaves in _mug_parts() for _, mesh in leaves])
 
 
 @pytest.fixture(scope="module")
@@ -73,6 +77,46 @@ def test_predict_cli_on_generated_mug(results, tmp_path):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
 
 
+def test_predict_on_a_multi_part_millimetre_mesh_says_what_it_assumed(results, tmp_path, capsys):
+    """An OBJ with two groups in millimetres: predicted in-process through the CLI, which prints the
+    units, up axis, size and parts it took (also in grasps.json), with pairs on the file's surface."""
+    from phygrasp.cli import main
+
+    parts = {name: trimesh.util.concatenate([mesh for _, mesh in leaves]) for name, leaves in _mug_parts()}
+    assert sorted(parts) == ["body", "handle"]
+    path = tmp_path / "mug_mm.obj"
+    trimesh.Scene({name: mesh.copy().apply_scale(1000.0) for name, mesh in parts.items()}).export(path)
+    out = tmp_path / "out"
+    assert main(["predict", str(path), "--text", TEXT, "--results", str(results), "--out", str(out), "--threads", "2"]) == 0
+    printed = dict(line.removeprefix("assumed ").split(": ", 1) for line in capsys.readouterr().out.splitlines()
+                   if line.startswith("assumed "))
+    result = json.loads((out / "grasps.json").read_text())
+    assert printed == result["assumed"] and result["units_scale_to_m"] == 1e-3 and result["up"] == "z"
+    assert printed["units"].startswith("mm (auto: bounding-box diagonal") and printed["up"] == "z (auto: not glTF)"
+    assert printed["parts"].startswith("2 geometries (body, handle) merged into one surface")
+    size = np.ptp(np.concatenate([m.vertices for m in parts.values()]), axis=0)  # m
+    assert printed["size"] == " x ".join(f"{e:.3g}" for e in size) + " m (x, y, z)"  # no wrong-units warning
+    scan = trimesh.load(path, force="mesh")
+    pairs = np.array([[p["p1"], p["p2"]] for p in result["pairs"]]).reshape(-1, 3)
+    assert len(result["pairs"]) == 5 and trimesh.proximity.closest_point(scan, pairs)[1].max() < 1e-3  # mm
+
+
+def test_assumptions_flag_a_size_no_gripper_could_hold(tmp_path):
+    """A mug in centimetres read with --units auto comes out millimetre-sized: the size says so;
+    --units cm or --size fixes it."""
+    from phygrasp.predict import assumptions
+
+    path = tmp_path / "mug_cm.stl"
+    _mug().apply_scale(100.0).export(path)
+    geom = load_geometry(path)
+    auto = assumptions(geom, object_frame(geom.vertices, [path], "auto", "auto"))
+    assert auto["units"].startswith("mm (auto") and "check --units, or give --size" in auto["size"]
+    assert auto["parts"] == "1 geometry (mug_cm.stl); the networks take no part labels"
+    assert "check" not in assumptions(geom, object_frame(geom.vertices, [path], "cm", "auto"))["size"]
+    sized = assumptions(geom, object_frame(geom.vertices, [path], "auto", "auto", size=0.12))
+    assert sized["units"].endswith("largest extent 0.12 m") and "0.12" in sized["size"] and "check" not in sized["size"]
+
+
 def test_missing_model_is_a_clean_error(tmp_path, capsys):
     from phygrasp.cli import main
 
@@ -107,17 +151,6 @@ def test_part_segmenter_needs_the_category(results, tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def test_units_and_up_axis():
-    verts = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 200.0, 0.0], [0.0, 0.0, 50.0]])  # mm, y-up
-    transform, scale = to_object_frame(verts, "auto", "y")
-    assert scale == 1e-3
-    mapped = verts @ transform[:3, :3].T
-    np.testing.assert_allclose(mapped[2], [0.0, 0.0, 0.2])  # file +y (up) becomes +z, in metres
-    np.testing.assert_allclose(mapped[3], [0.0, -0.05, 0.0])  # right-handed: file +z becomes -y
-    assert to_object_frame(verts * 1e-3, "auto", "z")[1] == 1.0
-    assert to_object_frame(verts * 1e-3, "mm", "z")[1] == 1e-3
-
-
 def test_pca_normals_point_outward_on_a_sphere():
     sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
     xyz = np.asarray(sphere.vertices) + [0.3, -0.2, 0.1]
@@ -147,9 +180,9 @@ def test_mesh_cloud_is_on_the_surface_with_outward_normals(tmp_path):
     path = tmp_path / "mug_mm.stl"
     mesh.copy().apply_scale(1000.0).export(path)
     geom = load_geometry(path)
-    transform, scale = to_object_frame(geom.vertices, "auto", "z")
-    xyz, normals, _ = object_cloud(geom, transform, 1024, seed=0)
-    assert scale == 1e-3
+    frame = object_frame(geom.vertices, [path], "auto", "auto")
+    xyz, normals, _ = object_cloud(geom, frame.transform, 1024, seed=0)
+    assert frame.scale == 1e-3
     _, dist, tri = trimesh.proximity.closest_point(mesh, xyz)
     assert dist.max() < 1e-6
     assert np.mean(np.einsum("ij,ij->i", normals, mesh.face_normals[tri]) > 0.99) > 0.95

@@ -1,4 +1,5 @@
-"""The whole DAG on the ten-object CI subset (tests/ten_objects.yaml), run once per session."""
+"""The whole DAG on the ten-object CI subset (tests/ten_objects.yaml), run once per session; and
+once more on the same ten objects read from a folder of mesh files (tests/ten_meshes.yaml)."""
 
 import json
 import os
@@ -18,6 +19,7 @@ from conftest import REPO
 pytestmark = pytest.mark.workflow
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile")]
 CI_CONFIG = REPO / "tests" / "ten_objects.yaml"
+MESHES_CONFIG = REPO / "tests" / "ten_meshes.yaml"
 
 
 def snakemake(workdir, *args, extra_config=(), check=True):
@@ -245,3 +247,57 @@ def test_report_is_self_contained_with_every_figure_and_table_captioned(ci_run):
     for name in ("table1.md", "table2.md", "table3.md", "table4_sim.md", "summary.md", "dataset_stats.png",
                  "affordance_comparison.png", "success_rates.png"):
         assert name in html
+
+
+@pytest.fixture(scope="session")
+def meshes_run(tmp_path_factory):
+    """The DAG with ``objects.source: meshes`` on tests/mesh_folder.py's folder (written into the
+    working directory, where tests/ten_meshes.yaml points); (working directory, expected objects)."""
+    from mesh_folder import write_mesh_folder
+
+    workdir = tmp_path_factory.mktemp("meshes-run")
+    expected = write_mesh_folder(workdir / "scans", seed=0)
+    snakemake(workdir, "--cores", "2", extra_config=[MESHES_CONFIG])
+    return workdir, expected
+
+
+def test_a_mesh_folder_goes_through_labels_to_tables_with_the_same_schemas(meshes_run):
+    import numpy as np
+    import pyarrow.parquet as pq
+    from mesh_folder import BROKEN
+
+    from phygrasp import schemas
+
+    workdir, expected = meshes_run
+    results = workdir / "results"
+    proc = snakemake(workdir, "-n", extra_config=[MESHES_CONFIG])
+    assert "Nothing to be done" in proc.stdout + proc.stderr and not (results / "objects" / "synthetic").exists()
+    for pattern, schema in (("objects/objects.parquet", schemas.OBJECTS), ("objects/rejects.parquet", schemas.REJECTS),
+                            ("instances/shard-*.parquet", schemas.INSTANCES), ("clouds/shard-*.parquet", schemas.CLOUDS),
+                            ("grasps/shard-*.parquet", schemas.GRASPS), ("grasps/rejects-*.parquet", schemas.REJECTS),
+                            ("language/shard-*.parquet", schemas.LANGUAGE), ("splits/splits.parquet", schemas.SPLITS),
+                            ("features/vision/shard-*.parquet", schemas.VISION_FEATURES),
+                            ("predictions/full/test.parquet", schemas.PREDICTIONS), ("sim/phygrasp/trials.parquet", schemas.SIM_TRIALS)):
+        paths = sorted(results.glob(pattern))
+        assert paths, pattern
+        for path in paths:
+            schemas.read_table(path, schema, columns=[])  # the schema's name and version
+            assert pq.read_schema(path).remove_metadata() == schema.remove_metadata(), path
+    objects = pd.read_parquet(results / "objects/objects.parquet").set_index("object_id")
+    assert sorted(objects.index) == sorted(expected) and set(objects.source) == {"meshes"}
+    for object_id, want in expected.items():
+        assert objects.category[object_id] == want["category"]
+        np.testing.assert_allclose(objects.extents[object_id], want["extents"], atol=1e-5, err_msg=object_id)  # m, z-up
+    rejects = pd.read_parquet(results / "objects/rejects.parquet")
+    assert list(zip(rejects.id, rejects.reason)) == [(BROKEN, "mesh_parse_error")]
+    instances = pd.concat(pd.read_parquet(p) for p in sorted((results / "instances").glob("shard-*.parquet")))
+    assert len(instances) == 40 and set(instances.object_id) == set(expected)
+    grasps = pd.concat(pd.read_parquet(p) for p in sorted((results / "grasps").glob("shard-*.parquet")))
+    labelled_rejects = pd.concat(pd.read_parquet(p) for p in sorted((results / "grasps").glob("rejects-*.parquet")))
+    assert len(grasps) + len(labelled_rejects) == 40 and (grasps.n_positive >= 10).all()
+    assert len(grasps) >= 15 and grasps.object_id.nunique() >= 6, "most objects must get labels"
+    splits = pd.read_parquet(results / "splits/splits.parquet")
+    assert sorted(splits.instance_id) == sorted(grasps.instance_id) and (splits.split == "test").any()
+    for table in ("table1", "table2", "table3", "table4_sim"):
+        assert (results / f"tables/{table}.csv").stat().st_size > 100
+    assert "Dataset: 10 objects, 40 instances" in (results / "tables/summary.md").read_text()

@@ -1,16 +1,19 @@
 """Grasp pairs for one user-supplied object and sentence (the paper's use on scanned objects).
 
-Pipeline: read a mesh or point cloud (OBJ/PLY/STL), bring it to metres and z-up, turn it into the
-cloud the networks were trained on (a mesh: area-uniform surface samples with outward face
-normals, as ``phygrasp.grasps.geometry.PartUnion.sample``; a point cloud: PCA normals over the k
-nearest neighbours, oriented away from the centroid, subsampled or padded to ``n_points``), then
+Pipeline: read a mesh or point cloud (OBJ/PLY/STL/OFF/GLB; the geometries of a multi-part file
+are merged), bring it to metres and z-up (``phygrasp.objects.frames``, as the ``meshes`` object
+source does), turn it into the cloud the networks were trained on (a mesh: area-uniform surface
+samples with outward face normals, as ``phygrasp.grasps.geometry.PartUnion.sample``; a point
+cloud: PCA normals over the k nearest neighbours, oriented away from the centroid, subsampled or
+padded to ``n_points``), then
 the trained PointNeXt features (``phygrasp.features.vision.extract_vision``), the sentence's LM
 feature (``phygrasp.features.language``, same model and layer as the training features), and the
 bridge network's pair inference (``phygrasp.network.inference.predict_pairs`` on a one-instance
 ``BridgeData``). Output: ranked pairs as JSON and a PNG of the predicted affordance map.
 
 Point coordinates in the output are in the INPUT file's frame and units; widths are in metres
-(the gripper's unit).
+(the gripper's unit). The output's ``assumed`` says in words which units, up axis, size and parts
+were taken.
 """
 
 from __future__ import annotations
@@ -26,14 +29,15 @@ import pyarrow as pa
 import trimesh
 
 from phygrasp.gripper import Gripper
-from phygrasp.objects.partnet import Y_UP_TO_Z_UP
+from phygrasp.objects.frames import Frame, object_frame
+from phygrasp.objects.meshes import load_geometries
 from phygrasp.rng import rng_for
 
 log = logging.getLogger(__name__)
 
-MM_DIAGONAL = 5.0  # --units auto: a bounding-box diagonal above this many units means millimetres
 NORMAL_NEIGHBOURS = 16
 DEFAULT_N_POINTS = 2048  # config grasps.n_points default, used when the results hold no clouds
+GRASPABLE_EXTENT_M = (0.02, 2.0)  # m; a largest extent below a finger pad (2 cm) or above furniture suggests wrong units
 
 
 @dataclass
@@ -44,37 +48,41 @@ class Geometry:
     vertices: np.ndarray  # (V, 3) float64
     faces: np.ndarray | None  # (F, 3) int64
     digest: str  # content hash of the file (keys all randomness)
+    names: list[str]  # the file's geometries that were merged
 
 
 def load_geometry(path: Path) -> Geometry:
-    """Read OBJ/PLY/STL (anything trimesh reads): meshes of a scene are concatenated; a file with
-    vertices but no faces is a point cloud."""
+    """Read a mesh or point cloud (``phygrasp.objects.meshes.load_geometries``): the triangle
+    geometries of a file (OBJ groups, glTF nodes) are concatenated; a file with vertices but no
+    faces is a point cloud."""
     path = Path(path)
     digest = hashlib.blake2b(path.read_bytes(), digest_size=8).hexdigest()
-    loaded = trimesh.load(str(path))
-    geoms = loaded.dump() if isinstance(loaded, trimesh.Scene) else [loaded]
-    meshes = [g for g in geoms if isinstance(g, trimesh.Trimesh) and len(g.faces)]
+    geoms = load_geometries(path)
+    meshes = [(name, g) for name, g in geoms if isinstance(g, trimesh.Trimesh) and len(g.faces)]
     if meshes:
-        mesh = trimesh.util.concatenate(meshes) if len(meshes) > 1 else meshes[0]
-        return Geometry(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64), digest)
-    points = [np.asarray(g.vertices, np.float64) for g in geoms if len(getattr(g, "vertices", []))]
+        mesh = trimesh.util.concatenate([g for _, g in meshes]) if len(meshes) > 1 else meshes[0][1]
+        return Geometry(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64), digest, [n for n, _ in meshes])
+    points = [(name, np.asarray(g.vertices, np.float64)) for name, g in geoms if len(getattr(g, "vertices", []))]
     if not points:
         raise ValueError(f"{path}: no vertices")
-    return Geometry(np.concatenate(points), None, digest)
+    return Geometry(np.concatenate([v for _, v in points]), None, digest, [n for n, _ in points])
 
 
-def to_object_frame(vertices: np.ndarray, units: str, up: str) -> tuple[np.ndarray, float]:
-    """(4, 4) transform from the file's coordinates to metres, z-up, and the scale it applies.
-    ``units`` m | mm | auto (mm when the bounding-box diagonal exceeds ``MM_DIAGONAL``)."""
-    if units == "auto":
-        diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
-        units = "mm" if diagonal > MM_DIAGONAL else "m"
-        log.info("units auto: bounding-box diagonal %.4g -> %s", diagonal, units)
-    scale = {"m": 1.0, "mm": 1e-3}[units]
-    rotation = {"z": np.eye(3), "y": Y_UP_TO_Z_UP}[up]
-    transform = np.eye(4)
-    transform[:3, :3] = scale * rotation
-    return transform, scale
+def assumptions(geom: Geometry, frame: Frame) -> dict[str, str]:
+    """What the prediction took the file to be, in words: units, up axis, size (metres, z-up; with a
+    warning outside ``GRASPABLE_EXTENT_M``) and parts."""
+    extents = np.ptp(geom.vertices @ frame.rotation.T, axis=0) * frame.scale
+    size = " x ".join(f"{e:.3g}" for e in extents) + " m (x, y, z)"
+    lo, hi = GRASPABLE_EXTENT_M
+    if not lo <= extents.max() <= hi:
+        size += f"; largest extent outside {lo:g}-{hi:g} m: check --units, or give --size"
+    n, names = len(geom.names), ", ".join(geom.names)
+    if geom.faces is None:
+        parts = f"a point cloud ({names}; no faces), normals by PCA over {NORMAL_NEIGHBOURS} neighbours"
+    else:
+        parts = f"{n} geometr{'y' if n == 1 else 'ies'} ({names}){' merged into one surface' if n > 1 else ''}"
+    parts += "; the networks take no part labels"
+    return {"units": frame.units, "up": frame.up, "size": size, "parts": parts}
 
 
 def pca_normals(xyz: np.ndarray, k: int = NORMAL_NEIGHBOURS) -> np.ndarray:
@@ -157,8 +165,8 @@ def bridge_inputs(xyz: np.ndarray, normals: np.ndarray, global_feat: np.ndarray,
     )
 
 
-def predict(path: Path, text: str, results: Path = Path("results"), variant: str = "full", units: str = "auto", up: str = "z",
-            n_points: int | None = None, gripper: Gripper | None = None, inference: dict | None = None,
+def predict(path: Path, text: str, results: Path = Path("results"), variant: str = "full", units: str = "auto", up: str = "auto",
+            size: float | None = None, n_points: int | None = None, gripper: Gripper | None = None, inference: dict | None = None,
             vision: dict | None = None, language_model: str | None = None, layer: int | None = None,
             seed: int = 0, device: str = "cpu", category: str | None = None) -> dict:
     """Ranked grasp pairs for the object in ``path`` and the instruction ``text``.
@@ -167,9 +175,10 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
     ``models/<variant>``). ``vision``: the features.vision config (only needed for official
     checkpoints, when there is no ``features/vision_model``). ``category``: the object's category,
     which a part segmenter (``seg_model: pointnext_s_partseg``) is conditioned on through
-    ``seg_category_ids`` and so requires; other segmenters ignore it. Returns a JSON-able dict: ``pairs``
-    (rank, p1, p2, n1, n2 in the file's frame and units, width in m, score, match_prob,
-    affordance), the cloud (``xyz`` in the file's frame, ``affordance``) and provenance."""
+    ``seg_category_ids`` and so requires; other segmenters ignore it. ``units``, ``up``, ``size``: as
+    ``phygrasp.objects.frames.object_frame``. Returns a JSON-able dict: ``pairs`` (rank, p1, p2,
+    n1, n2 in the file's frame and units, width in m, score, match_prob, affordance), the cloud
+    (``xyz`` in the file's frame, ``affordance``), ``assumed`` (:func:`assumptions`) and provenance."""
     import torch
 
     from phygrasp.features.language import extract_language, neutral_feature
@@ -193,7 +202,9 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
                          "category: give the category (--category, a key of features.vision.seg_category_ids)")
 
     geom = load_geometry(path)
-    transform, scale = to_object_frame(geom.vertices, units, up)
+    frame = object_frame(geom.vertices, [path], units, up, size)
+    transform, scale = frame.transform, frame.scale
+    assumed = assumptions(geom, frame)
     n_points = n_points or trained_n_points(results)
     xyz, normals, _ = object_cloud(geom, transform, n_points, seed)
     object_id = f"predict-{geom.digest}"
@@ -224,7 +235,8 @@ def predict(path: Path, text: str, results: Path = Path("results"), variant: str
         log.warning("only %d admissible pairs", len(ranked))
     return {
         "input": str(path), "text": text, "category": category, "variant": variant, "checkpoint": str(checkpoint), "language_layer": int(layer),
-        "units_scale_to_m": scale, "up": up, "to_object_frame": transform.tolist(), "n_points": n_points,
+        "units_scale_to_m": scale, "up": frame.up_axis, "assumed": assumed,
+        "to_object_frame": transform.tolist(), "n_points": n_points,
         "pairs": ranked,
         "xyz": back(xyz), "affordance": np.asarray(maps.column("affordance")[0].values, np.float64).tolist(),
     }

@@ -28,8 +28,8 @@ OBJECTS = _schema(
     [
         pa.field("object_id", pa.string(), nullable=False),
         pa.field("category", pa.string(), nullable=False),
-        pa.field("source", pa.string(), nullable=False),  # "synthetic" | "partnet"
-        pa.field("model_id", pa.string()),
+        pa.field("source", pa.string(), nullable=False),  # "synthetic" | "partnet" | "meshes"
+        pa.field("model_id", pa.string()),  # PartNet / generator model id; meshes: the path under objects.meshes.root
         pa.field("split", pa.string()),  # PartNet's train/val/test if stats/ lists it, else null
         pa.field("scale", pa.float64()),  # factor applied to the source meshes to reach metres
         pa.field("n_parts", pa.int32(), nullable=False),

@@ -1,7 +1,9 @@
-# Objects: the embedded synthetic library (PartNet data_v0 layout) or real PartNet, read per shard.
+# Objects: the embedded synthetic library (PartNet data_v0 layout), real PartNet or a folder of mesh
+# files, read per shard.
 
 OBJ = config["objects"]
-OBJECTS_ROOT = OBJ["partnet_root"] if OBJ["source"] == "partnet" else "results/objects/synthetic/data_v0"
+OBJECTS_ROOT = {"partnet": OBJ["partnet_root"], "meshes": OBJ["meshes"]["root"]}.get(OBJ["source"], "results/objects/synthetic/data_v0")
+MESHES_MANIFEST = [OBJ["meshes"]["manifest"]] if OBJ["source"] == "meshes" and OBJ["meshes"]["manifest"] else []
 
 
 rule generate_objects:
@@ -25,6 +27,7 @@ rule generate_objects:
 rule read_objects:
     input:
         OBJECTS_ROOT,
+        MESHES_MANIFEST,
     output:
         table="results/objects/shard-{shard}.parquet",
         rejects="results/objects/rejects-{shard}.parquet",
@@ -35,6 +38,7 @@ rule read_objects:
         per_category=OBJ["per_category"],
         real_size=OBJ["real_size"],
         default_real_size=OBJ["default_real_size"],
+        meshes=OBJ["meshes"],
         n_shards=config["shards"],
         seed=config["seed"],
     priority: CRITICAL_PATH

@@ -3,24 +3,52 @@ additionalProperties: false
 description: where objects come from
 properties:
   source:
-    enum: [synthetic, partnet]
+    enum: [synthetic, partnet, meshes]
     default: synthetic
-    description: synthetic = the embedded procedural generator (writes PartNet data_v0 layout); partnet = real data
+    description: synthetic = the embedded procedural generator (writes PartNet data_v0 layout); partnet = real data; meshes = a folder of mesh files (objects.meshes)
   partnet_root:
     type: [string, "null"]
     default: null
     description: path to PartNet's data_v0 folder (required when source is partnet); a sibling stats/ folder supplies splits
+  meshes:
+    type: object
+    additionalProperties: false
+    description: >
+      source meshes: a folder of OBJ / PLY / STL / OFF / GLB / glTF files, <category>/<name>.<ext> (one file per
+      object) or <category>/<name>/<part>.<ext> (one file per part), or listed by a manifest CSV
+      (phygrasp.objects.meshes). The manifest may override units, up, parts and real_size per object.
+    properties:
+      root:
+        type: [string, "null"]
+        default: null
+        description: the folder (required when source is meshes)
+      manifest:
+        type: [string, "null"]
+        default: null
+        description: "CSV with columns path, category and optionally part_names (;-separated), units, up, parts, real_size; null = <root>/manifest.csv when it exists, else categories are the folder names"
+      parts:
+        enum: [groups, components]
+        default: groups
+        description: the parts of a one-file object; groups = its geometries (OBJ o/g groups, glTF nodes), components = its connected components
+      units:
+        enum: [auto, m, cm, mm, real_size]
+        default: auto
+        description: "file units; auto = mm when the bounding-box diagonal exceeds 5, else m (as phygrasp predict); real_size = rescale the largest extent to the category's objects.real_size (else default_real_size). A manifest real_size always rescales"
+      up:
+        enum: [auto, z, y]
+        default: auto
+        description: the files' up axis; auto = y for glTF / GLB (y-up by specification), z for the other formats
   categories:
     type: [array, "null"]
     items: {type: string}
     uniqueItems: true
     default: null
-    description: keep only these categories (generator names, or PartNet model_cat matched case-insensitively); null = all
+    description: keep only these categories (generator names, or PartNet / meshes categories matched case-insensitively); null = all
   per_category:
     type: integer
     minimum: 1
     default: 18
-    description: objects per category (generated count for synthetic; at most this many for partnet)
+    description: objects per category (generated count for synthetic; at most this many for partnet and meshes)
   real_size:
     type: object
     additionalProperties: {type: number, exclusiveMinimum: 0}
@@ -60,9 +88,17 @@ properties:
     type: number
     exclusiveMinimum: 0
     default: 0.2
-    description: metres, for PartNet categories missing from real_size
-if:
-  properties: {source: {const: partnet}}
-then:
-  properties:
-    partnet_root: {type: string, minLength: 1, description: required when source is partnet}
+    description: metres, for PartNet (or meshes with units real_size) categories missing from real_size
+allOf:
+  - if:
+      properties: {source: {const: partnet}}
+    then:
+      properties:
+        partnet_root: {type: string, minLength: 1, description: required when source is partnet}
+  - if:
+      properties: {source: {const: meshes}}
+    then:
+      properties:
+        meshes:
+          properties:
+            root: {type: string, minLength: 1, description: required when source is meshes}

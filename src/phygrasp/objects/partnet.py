@@ -51,7 +51,9 @@ class Part:
 
 
 @dataclass
-class PartNetObject:
+class SegmentedObject:
+    """An object as a reader returns it: parts placed z-up, in metres (PartNet, generated or mesh files)."""
+
     object_id: str
     category: str
     model_id: str | None
@@ -122,7 +124,7 @@ def _load_obj(path: Path) -> trimesh.Trimesh:
     return mesh
 
 
-def _mass_properties(name: str, mesh: trimesh.Trimesh) -> Part:
+def measure_part(name: str, mesh: trimesh.Trimesh) -> Part:
     """Volume, centroid and unit-density inertia; closed meshes exactly, open ones by their hull."""
     if len(mesh.faces) == 0:
         raise ObjectRejected("empty_part", f"part '{name}' has no faces")
@@ -146,7 +148,26 @@ def _mass_properties(name: str, mesh: trimesh.Trimesh) -> Part:
                 np.asarray(props.center_mass, float), np.asarray(props.inertia, float))
 
 
-def read_object(folder: Path, real_size: dict[str, float], default_real_size: float) -> PartNetObject:
+def size_scale(vertices: np.ndarray, size: float) -> float:
+    """The factor that makes the largest bounding-box extent of ``vertices`` ``size``; ValueError
+    when they have no extent."""
+    extent = float((vertices.max(0) - vertices.min(0)).max())
+    if not extent > 0:
+        raise ValueError("object has zero extent")
+    return size / extent
+
+
+def place_parts(raw: list[tuple[str, trimesh.Trimesh]], rotation: np.ndarray, scale: float) -> list[Part]:
+    """``raw`` (name, mesh in file coordinates) rotated by ``rotation``, centred in x, y with the
+    base at z = 0, scaled by ``scale`` to metres and measured (:func:`measure_part`)."""
+    rotated = np.concatenate([m.vertices for _, m in raw]) @ rotation.T
+    lo, hi = rotated.min(0), rotated.max(0)
+    offset = -np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
+    return [measure_part(name, trimesh.Trimesh((mesh.vertices @ rotation.T + offset) * scale, mesh.faces, process=False))
+            for name, mesh in raw]
+
+
+def read_object(folder: Path, real_size: dict[str, float], default_real_size: float) -> SegmentedObject:
     """Parts of the object in ``folder``; raises :class:`ObjectRejected` with a reason code."""
     folder = Path(folder)
     meta = read_meta(folder)
@@ -163,19 +184,12 @@ def read_object(folder: Path, real_size: dict[str, float], default_real_size: fl
     if meta.get("unit") == "m":
         scale = 1.0
     else:
-        extent = float((vertices.max(0) - vertices.min(0)).max())
-        if not extent > 0:
-            raise ObjectRejected("degenerate_part", "object has zero extent")
-        scale = real_size.get(category, default_real_size) / extent
-    rotated = vertices @ Y_UP_TO_Z_UP.T
-    lo, hi = rotated.min(0), rotated.max(0)
-    offset = -np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
-
-    parts = []
-    for name, mesh in raw:
-        placed = trimesh.Trimesh((mesh.vertices @ Y_UP_TO_Z_UP.T + offset) * scale, mesh.faces, process=False)
-        parts.append(_mass_properties(name, placed))
-    return PartNetObject(str(meta.get("anno_id") or folder.name), category, meta.get("model_id"), scale, parts)
+        try:
+            scale = size_scale(vertices, real_size.get(category, default_real_size))
+        except ValueError as exc:
+            raise ObjectRejected("degenerate_part", str(exc)) from None
+    parts = place_parts(raw, Y_UP_TO_Z_UP, scale)
+    return SegmentedObject(str(meta.get("anno_id") or folder.name), category, meta.get("model_id"), scale, parts)
 
 
 def read_splits(root: Path) -> dict[str, str]:
