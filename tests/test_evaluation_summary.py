@@ -29,8 +29,12 @@ def test_summary_lists_sizes_and_every_table(tmp_path):
     out = summary.write_summary({"table1": written["table1"][0], "table3": written["table3"][0], "table2": table2},
                                 {"objects": 3, "test instances": 1}, tmp_path / "summary.md", "seed 0")
     text = out.read_text()
-    assert "seed 0" in text and "3 objects, 1 test instances" in text
+    assert "seed 0" in text and "3 objects, 1 test instances" in text and "Warning" not in text
     assert text.index("Table I:") < text.index("Table III:") < text.index("Table II:")
+    warned = summary.write_summary({"table1": written["table1"][0]}, {"objects": 3}, tmp_path / "warned.md", "seed 0",
+                                   warnings=["the local judge's answers are degenerate"]).read_text()
+    assert warned.index("3 objects") < warned.index("> **Warning:** the local judge's answers are degenerate.") \
+        < warned.index("Table I:")
     assert "| PhyGrasp | test | 1 | 0.5000 | 0.3783 | 0.6000 | 0.7306 | 0.7000 | 0.8545 |" in text
 
 

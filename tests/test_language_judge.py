@@ -7,7 +7,9 @@ import pyarrow as pa
 import pytest
 
 from phygrasp.language import judge_hard_set, split_instances, summarise_instances
-from phygrasp.language.judge import hard_scores, parse_judge_reply
+from phygrasp.language.backends import Reply
+from phygrasp.language.judge import (agreement, answer_shares, degenerate_note, hard_scores, is_degenerate,
+                                     judge_report, parse_judge_reply)
 from phygrasp.language.settings import DEFAULTS
 from phygrasp.schemas import INSTANCES, SPLITS
 from test_language_rules import MATERIALS, instance
@@ -125,3 +127,75 @@ def test_empty_test_set_judges_nothing():
     splits = split_instances(table, {"split": {"train": 1.0, "val": 0.0, "test": 0.0}}, 0)
     out = judge_hard_set(splits, summarise_instances(table, {}, 0, None), table, {}, 0, None)
     assert out.column("hard").to_pylist() == [False, False] and out.column("judge_answer").null_count == 2
+
+
+def test_answer_shares_and_degenerate_distributions():
+    always_a = ["A"] * 97 + ["B"] * 2 + ["unparseable"]
+    balanced = ["A"] * 30 + ["B"] * 65 + ["unknown"] * 5
+    assert answer_shares(always_a) == pytest.approx({"A": 0.97, "B": 0.02, "unknown": 0, "unparseable": 0.01, "failed": 0})
+    assert is_degenerate(always_a) and is_degenerate(["failed"] * 10) and is_degenerate(["B"] * 95 + ["A"] * 5)
+    assert not is_degenerate(balanced) and not is_degenerate(["A"] * 89 + ["B"] * 11) and not is_degenerate([])
+    note = degenerate_note(always_a, "local")
+    assert "local" in note and "A 97%" in note and "nearly all" in note
+    assert "nearly none" in degenerate_note(["unparseable"] * 10, "local")
+    assert degenerate_note(balanced, "local") is None
+
+
+def test_agreement_and_kappa_of_hard_flags():
+    reference = np.array([True] * 30 + [False] * 70)
+    assert agreement(reference, reference) == (1.0, 1.0)
+    share, kappa = agreement(np.ones(100, bool), reference)  # a judge answering A to everything
+    assert share == pytest.approx(0.3) and kappa == pytest.approx(0.0)
+    share, kappa = agreement(~reference, reference)
+    assert share == 0.0 and kappa < 0
+    hard = np.array([1, 1, 0, 0, 0, 0, 1, 0, 0, 0], bool)
+    ref = np.array([1, 0, 0, 0, 0, 0, 1, 1, 0, 0], bool)
+    assert agreement(hard, ref) == pytest.approx((0.8, (0.8 - 0.58) / 0.42))  # chance 0.3 * 0.3 + 0.7 * 0.7
+    assert np.isnan(agreement(np.ones(5, bool), np.ones(5, bool))[1])
+
+
+def test_judge_report_measures_an_llm_judge_against_the_rules_judge(caplog):
+    table = many_instances()
+    splits = split_instances(table, {}, 0)
+    judged = judge_hard_set(splits, summarise_instances(table, {}, 0, None), table, {}, 0, None)
+    assert judge_report(judged, table, {}, 0) == pytest.approx(
+        {"share.A": 0.25, "share.B": 0.75, "share.unknown": 0, "share.unparseable": 0, "share.failed": 0,
+         "degenerate": 0})  # the rules judge: no agreement with itself to report
+    llm = {"hard_set": {"backend": "local"}}
+    same = judge_report(judged, table, llm, 0)  # an LLM judge that happens to answer as the rules do
+    assert same["agreement_with_rules"] == 1.0 and same["kappa_with_rules"] == pytest.approx(1.0)
+    test = np.array(judged.column("split").to_pylist()) == "test"
+    always_a = judged.set_column(judged.schema.get_field_index("hard"), "hard", pa.array(test)).set_column(
+        judged.schema.get_field_index("judge_answer"), "judge_answer", pa.array(np.where(test, "A", None).tolist()))
+    with caplog.at_level("WARNING", logger="phygrasp.language.judge"):
+        report = judge_report(always_a, table, llm, 0)
+    assert report["degenerate"] == 1 and report["share.A"] == 1
+    assert report["agreement_with_rules"] == pytest.approx(0.25) and report["kappa_with_rules"] == pytest.approx(0)
+    assert "degenerate" in caplog.text and "nearly all" in caplog.text
+
+
+def test_llm_judge_reads_checked_summaries_and_paragraphs_for_failed_ones(monkeypatch):
+    rows = [instance(f"mug_{i}:0", "mug", ["body", "handle"], m)
+            for i, m in enumerate([["porcelain", "rubber"], ["steel", "wood"], ["gold", "nylon"]])]
+    table = pa.Table.from_pylist(rows, schema=INSTANCES)
+    splits = split_instances(table, {"split": {"train": 0.0, "val": 0.0, "test": 1.0}}, 0)
+    language = summarise_instances(table, {}, 0, None)
+    status = ["ok", "replaced: densest (the handle)", "failed: http 500"]
+    language = language.set_column(language.schema.get_field_index("status"), "status", pa.array(status))
+    asked = []
+
+    class Judge:
+        backend, model = "local", "fake"
+
+        def request_body(self, messages, max_new_tokens):
+            return {"messages": messages}
+
+        def complete(self, requests, max_new_tokens, progress=None):
+            asked.extend(m[1]["content"] for m in requests)
+            return [Reply("B") for _ in requests]
+
+    monkeypatch.setattr("phygrasp.language.judge.make_backend", lambda kind, s: Judge())
+    judge_hard_set(splits, language, table, {"hard_set": {"backend": "local"}}, 0, None)
+    summaries = dict(zip(language.column("instance_id").to_pylist(), language.column("summary").to_pylist()))
+    assert any(summaries["mug_0:0"] in a for a in asked) and any(summaries["mug_1:0"] in a for a in asked)
+    assert not any(summaries["mug_2:0"] in a for a in asked) and any("There is a mug" in a for a in asked)

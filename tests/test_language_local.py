@@ -1,4 +1,5 @@
-"""The ``local`` backend with the bundled SmolLM2-135M-Instruct (two short greedy generations)."""
+"""The ``local`` backend with the bundled SmolLM2-135M-Instruct (two short greedy generations),
+and its generation controls."""
 
 import pyarrow as pa
 import pytest
@@ -6,8 +7,11 @@ import pytest
 from phygrasp.language import summarise_instances
 from phygrasp.language.backends import complete_cached
 from phygrasp.language.cache import ReplyCache
-from phygrasp.language.llm import BUNDLED_GGUF, LocalChat, bundled_model_path
+from phygrasp.language.llm import (BUNDLED_GGUF, LocalChat, _ParagraphEnd, _ReplyOnly, bundled_model_path, chat_text,
+                                   first_paragraph)
+from phygrasp.language.paragraph import paragraph
 from phygrasp.language.prompts import summary_messages
+from phygrasp.language.settings import settings
 from phygrasp.schemas import INSTANCES, LANGUAGE
 from test_language_rules import instance
 
@@ -24,17 +28,51 @@ def test_local_backend_generates_summaries_and_reruns_from_cache(tmp_path):
     torch.set_num_threads(2)
     rows = [instance("mug_1:0", "mug", ["body", "handle"], ["porcelain", "rubber"]),
             instance("knife_2:0", "knife", ["blade", "handle"], ["steel", "wood"], preference=[0.1, 0.9])]
-    table = pa.Table.from_pylist(rows, schema=INSTANCES)
-    cfg = {"summary": {"backend": "local", "max_new_tokens": 24}, "local": {"batch_size": 2}}
-    out = summarise_instances(table, cfg, 0, tmp_path / "cache")
-    assert out.schema == LANGUAGE
-    assert out.column("status").to_pylist() == ["ok", "ok"]
-    summaries = out.column("summary").to_pylist()
-    assert all(isinstance(s, str) and len(s.split()) >= 3 for s in summaries), summaries
+    cfg = {"summary": {"backend": "local", "max_new_tokens": 24, "unfaithful": "keep"}, "local": {"batch_size": 2}}
+    chat = LocalChat(**settings(cfg)["local"])
+    messages = [summary_messages(paragraph(r)) for r in rows]
+    replies = complete_cached(chat, messages, 24, ReplyCache(tmp_path / "cache"))
+    # the GGUF's own ChatML template, not the plain "User: ... Assistant:" fallback
+    assert chat_text(chat.tokenizer, messages[0]).endswith("<|im_end|>\n<|im_start|>assistant\n")
+    texts = [r.text for r in replies]
+    assert all(isinstance(t, str) and len(t.split()) >= 3 and "\n" not in t for t in texts), texts
+    # summarise_instances is answered by the cache (the model is never loaded) and checks every reply
+    out = summarise_instances(pa.Table.from_pylist(rows, schema=INSTANCES), cfg, 0, tmp_path / "cache")
+    assert out.schema == LANGUAGE and out.column("summary").to_pylist() == texts
+    assert all(s == "ok" or s.startswith("unfaithful: ") for s in out.column("status").to_pylist())
     assert set(out.column("model").to_pylist()) == {BUNDLED_GGUF}
     assert set(out.column("backend").to_pylist()) == {"local"}
-    # the rerun is answered by the cache: the model is never loaded
-    chat = LocalChat(None, batch_size=2)
-    replies = complete_cached(chat, [summary_messages(p) for p in out.column("paragraph").to_pylist()], 24,
-                              ReplyCache(tmp_path / "cache"))
-    assert [r.text for r in replies] == summaries and chat.lm is None
+
+
+def test_generation_settings_default_to_the_config_and_key_the_cache():
+    chat = LocalChat()
+    assert {k: getattr(chat, k) for k in settings(None)["local"]} == settings(None)["local"]
+    messages = summary_messages("There is a mug.")
+    assert chat.request_body(messages, 8) != LocalChat(no_repeat_ngram_size=0).request_body(messages, 8)
+
+
+def test_loop_controls_act_on_the_reply_only():
+    import torch
+    from transformers import NoRepeatNGramLogitsProcessor, RepetitionPenaltyLogitsProcessor
+
+    prompt = [5, 6, 7]
+    scores = torch.ones(1, 10)
+    ban = _ReplyOnly(NoRepeatNGramLogitsProcessor(2), len(prompt))
+    assert torch.isfinite(ban(torch.tensor([prompt + [5]]), scores.clone())).all()  # (5, 6) is the prompt's
+    assert ban(torch.tensor([prompt + [5, 6, 5]]), scores.clone())[0, 6] == -float("inf")  # the reply's own
+    penalty = _ReplyOnly(RepetitionPenaltyLogitsProcessor(2.0), len(prompt))
+    out = penalty(torch.tensor([prompt + [8]]), scores.clone())[0]
+    assert out[8] == 0.5 and out[5] == out[6] == out[7] == 1.0
+
+
+def test_the_reply_stops_at_the_end_of_its_paragraph():
+    import torch
+
+    class Characters:  # token id = character code
+        def batch_decode(self, ids, skip_special_tokens=True):
+            return ["".join(map(chr, row.tolist())) for row in ids]
+
+    replies = ["\n abc", "\na\nbc", "ab\ncd"]
+    ids = torch.tensor([[ord(c) for c in "P\n" + r] for r in replies])
+    assert _ParagraphEnd(Characters(), 2)(ids, None).tolist() == [False, True, True]
+    assert [first_paragraph(r) for r in replies] == ["abc", "a", "ab"]

@@ -26,6 +26,7 @@ def test_parent_and_child_runs_land_in_sqlite(tmp_path, clean_env):
     parent = tracking.start_invocation(db, "exp", {"seed": 3, "objects": {"per_category": 2}}, repo=tmp_path)
     with job(fake_snakemake(tmp_path, shard="1"), "sample_materials") as run:
         run.log_metrics({"instances": 12})
+        run.set_tags({"summary_model": "m"})
     tracking.end_invocation("FINISHED")
 
     client = MlflowClient(tracking_uri=tracking.tracking_uri(db))
@@ -35,6 +36,7 @@ def test_parent_and_child_runs_land_in_sqlite(tmp_path, clean_env):
     child = next(r for r in runs if r.info.run_id != parent)
     assert child.data.tags["mlflow.parentRunId"] == parent
     assert child.data.tags["stage"] == "sample_materials" and child.data.tags["shard"] == "1"
+    assert child.data.tags["summary_model"] == "m"
     assert child.data.params["configs_per_object"] == "8" and child.data.params["nested.a"] == "1"
     assert child.data.metrics["instances"] == 12 and "wall_time_s" in child.data.metrics
     assert child.info.status == "FINISHED"

@@ -199,11 +199,13 @@ LANGUAGE = _schema(
     [
         pa.field("instance_id", pa.string(), nullable=False),
         pa.field("paragraph", pa.string(), nullable=False),  # deterministic input paragraph
-        pa.field("summary", pa.string()),  # null when the backend failed for this instance
+        pa.field("summary", pa.string()),  # null when the backend failed for this instance or it was dropped
         pa.field("backend", pa.string(), nullable=False),  # rules | local | openai
         pa.field("model", pa.string(), nullable=False),  # model name ("rules/1" for rules)
         pa.field("prompt_hash", pa.string(), nullable=False),  # sha256 of the summary prompt messages
-        pa.field("status", pa.string(), nullable=False),  # "ok" | "failed: <why>"
+        # "ok" | "failed: <why>" | unfaithful (phygrasp.language.faithfulness): "replaced: <claims>" (the
+        # rules summary instead), "unfaithful: <claims>" (kept), "dropped: <claims>" (null summary)
+        pa.field("status", pa.string(), nullable=False),
     ],
 )
 

@@ -166,6 +166,17 @@ class JobRun:
     def log_metric(self, key: str, value: float, step: int | None = None) -> None:
         self.log_metrics({key: value}, step)
 
+    def set_tags(self, tags: Mapping[str, str]) -> None:
+        """Tags known only once the job has worked (e.g. the model that answered)."""
+        if self._client is None:
+            return
+        try:
+            from mlflow.entities import RunTag
+
+            self._client.log_batch(self.run_id, tags=[RunTag(k, str(v)) for k, v in tags.items()])
+        except Exception as exc:
+            self._fail(exc)
+
     def log_artifact(self, path) -> None:
         if self._client is None:
             return

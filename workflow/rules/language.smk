@@ -1,6 +1,8 @@
 # Language: instance paragraphs and summaries (per shard), the train/val/test split of labelled
 # instances, and the hard set judged on the test set.
 
+from phygrasp.language.settings import settings as language_settings
+
 LANGUAGE = config["language"]
 LLM_CACHE = "results/language/cache"  # replies keyed on (backend, model, prompt): reruns cost no calls
 
@@ -29,6 +31,9 @@ rule split_instances:
     input:
         instances=shard_paths("results/instances/shard-{shard}.parquet"),
         grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+        # summary.unfaithful: drop leaves out the instances whose summaries were dropped
+        language=(shard_paths("results/language/shard-{shard}.parquet")
+                  if language_settings(LANGUAGE)["summary"]["unfaithful"] == "drop" else []),
     output:
         "results/splits/unjudged.parquet",
     params:

@@ -9,6 +9,7 @@ properties:
     properties:
       backend: {type: string, enum: [rules, local, openai], default: rules, description: "rules = offline paper rules; local = HF causal LM; openai = any OpenAI-compatible endpoint"}
       max_new_tokens: {type: integer, minimum: 1, maximum: 4096, default: 160, description: "LLM backends: summary length limit in tokens"}
+      unfaithful: {type: string, enum: [replace, keep, drop], default: replace, description: "a summary that fails the faithfulness check (phygrasp.language.faithfulness): replace = the rules summary instead; keep = as it is; drop = no summary, the instance leaves the dataset (split_instances); the status names the failed claims"}
       rules:
         type: object
         additionalProperties: false
@@ -22,6 +23,9 @@ properties:
     properties:
       model_path: {type: [string, "null"], default: null, description: "null = bundled SmolLM2-135M-Instruct GGUF; else a .gguf file, a folder with one, or a HF model folder"}
       batch_size: {type: integer, minimum: 1, default: 8, description: "prompts per left-padded generate() call (1 = bit-exact shard invariance)"}
+      repetition_penalty: {type: number, exclusiveMinimum: 0, default: 1.0, description: "divides the logits of tokens the reply already holds (the reply's tokens only, not the prompt's, whose part and material names it must repeat); 1 = off"}
+      no_repeat_ngram_size: {type: integer, minimum: 0, default: 6, description: "no n-gram of this many tokens twice in a reply (the reply's tokens only): breaks generation loops; 0 = off"}
+      stop_at_paragraph_end: {type: boolean, default: true, description: "the reply ends at its first line break after some text (the prompt asks for one paragraph)"}
   openai:
     type: object
     additionalProperties: false

@@ -4,6 +4,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from phygrasp.evaluation.summary import write_summary
+from phygrasp.language.judge import degenerate_note
 from phygrasp.schemas import SPLITS, read_table
 from phygrasp.tracking import git_commit, log_parent_artifacts
 from phygrasp.workflow import job
@@ -18,6 +19,7 @@ with job(smk, "summarise_results") as run:
     tables = {Path(p).stem: Path(p) for p in smk.input.tables}
     provenance = f"seed {smk.params.seed}, {smk.params.shards} shards, code at commit {git_commit(Path(smk.scriptdir))[:10]} when summarised"
     models = {Path(d).name: json.loads((Path(d) / "metrics.json").read_text()) for d in smk.input.models}
-    path = write_summary(tables, sizes, smk.output[0], provenance, models)
+    judged = degenerate_note(test.judge_answer.tolist(), ",".join(sorted(set(test.judge_backend))))
+    path = write_summary(tables, sizes, smk.output[0], provenance, models, [judged] if judged else None)
     log_parent_artifacts([path])
     run.log_metrics({k.replace(" ", "_"): v for k, v in sizes.items()})

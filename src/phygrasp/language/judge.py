@@ -7,8 +7,12 @@ Backends (``hard_set.backend``):
   test instances by score, ties broken by ``rng_for(seed, "language", "judge", instance_id)``.
   ``judge_answer`` is "A" for the hard set and "B" for the rest; ``judge_score`` holds the score.
 - ``local`` / ``openai``: the paper's A / B / "I don't know" prompt on each test instance's summary
-  (its paragraph when the summary failed), parsed strictly by :func:`parse_judge_reply`; an
+  (its paragraph when there is none), parsed strictly by :func:`parse_judge_reply`; an
   unparseable reply gets one follow-up asking for exactly one answer. The hard set is the "A"s.
+
+:func:`judge_report` measures a judged test set: the share of each answer, whether the
+distribution is degenerate (one answer for nearly every instance: the hard set is then no
+selection) and, for an LLM judge, its agreement with the rules judge on the same instances.
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ from phygrasp.schemas import SPLITS
 
 log = logging.getLogger(__name__)
 
+ANSWERS = ("A", "B", "unknown", "unparseable", "failed")
+DEGENERATE_SHARE = 0.9  # a judge giving one answer to this share of the test set does not select
 FRICTION_RANGE = (0.30, 0.80)  # the material table's friction range
 DENSITY_RANGE = (600.0, 21450.0)  # kg/m^3, the material table's density range (log scale)
 
@@ -120,6 +126,15 @@ def hard_scores(instances: pa.Table, common_materials: set[str]) -> np.ndarray:
     return np.clip(cues, 0, 1).mean(axis=1)
 
 
+def _rules_judge(test_rows: pa.Table, test_ids: list[str], cfg: dict, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(hard flags, scores) of the rules judge: the top ``fraction`` of the test set by score."""
+    scores = hard_scores(test_rows, set(cfg["common_materials"]))
+    ties = np.array([rng_for(seed, "language", "judge", t).random() for t in test_ids])
+    hard = np.zeros(len(test_ids), dtype=bool)
+    hard[np.lexsort((ties, -scores))[:int(round(cfg["fraction"] * len(test_ids)))]] = True
+    return hard, scores
+
+
 def _llm_judge(descriptions: list[str], s: dict, cache_dir: Path | None):
     """(answers, final replies) from the configured LLM, with one retry per unparseable reply."""
     backend = make_backend(s["hard_set"]["backend"], s)
@@ -135,6 +150,63 @@ def _llm_judge(descriptions: list[str], s: dict, cache_dir: Path | None):
             replies[i] = r
             answers[i] = parse_judge_reply(r.text) if r.status == "ok" else "failed"
     return answers, [r.text if r.status == "ok" else r.status for r in replies]
+
+
+def answer_shares(answers: list[str]) -> dict[str, float]:
+    """The share of each of :data:`ANSWERS` among ``answers`` (all 0 for none)."""
+    return {a: answers.count(a) / len(answers) if answers else 0.0 for a in ANSWERS}
+
+
+def is_degenerate(answers: list[str]) -> bool:
+    """One answer for at least :data:`DEGENERATE_SHARE` of ``answers`` (a judge that does not select)."""
+    return bool(answers) and max(answer_shares(answers).values()) >= DEGENERATE_SHARE
+
+
+def degenerate_note(answers: list[str], backend: str) -> str | None:
+    """The warning for a degenerate distribution of ``answers`` (None when it is not)."""
+    if not is_degenerate(answers):
+        return None
+    shares = ", ".join(f"{a} {100 * v:.0f}%" for a, v in answer_shares(answers).items() if v)
+    return (f"the {backend} judge's answers on the {len(answers)} test instances are degenerate ({shares}): "
+            f"the hard set is {'nearly all' if answers.count('A') > len(answers) / 2 else 'nearly none'} of "
+            "the test set, not a selection")
+
+
+def agreement(hard: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """(share of instances where the hard flags agree, Cohen's kappa) of ``hard`` against
+    ``reference``; kappa is nan where chance agreement is already certain (both constant, equal)."""
+    hard, reference = np.asarray(hard, bool), np.asarray(reference, bool)
+    observed = float(np.mean(hard == reference))
+    chance = float(hard.mean() * reference.mean() + (1 - hard.mean()) * (1 - reference.mean()))
+    return observed, (observed - chance) / (1 - chance) if chance < 1 else float("nan")
+
+
+def judge_report(splits: pa.Table, instances: pa.Table, cfg: dict, seed: int) -> dict[str, float]:
+    """Metrics of the judged test set of ``splits`` (from :func:`judge_hard_set`): ``share.<answer>``,
+    ``degenerate`` (1 or 0, and a logged warning) and, for an LLM judge, ``agreement_with_rules``
+    and ``kappa_with_rules``: its hard set against the rules judge's on the same test instances
+    (``instances``: INSTANCES rows covering them; ``cfg``: the ``language`` section)."""
+    s = settings(cfg)
+    test = splits.filter(pc.equal(splits.column("split"), "test"))
+    answers = test.column("judge_answer").to_pylist()
+    backend = s["hard_set"]["backend"]
+    report = {f"share.{a}": v for a, v in answer_shares(answers).items()}
+    note = degenerate_note(answers, backend)
+    report["degenerate"] = float(note is not None)
+    if note:
+        log.warning("%s", note)
+    if backend != "rules" and answers:
+        ids = test.column("instance_id").to_pylist()
+        row_of = {t: i for i, t in enumerate(instances.column("instance_id").to_pylist())}
+        rules_hard, _ = _rules_judge(instances.take(pa.array([row_of[t] for t in ids], pa.int64())), ids,
+                                     s["hard_set"], seed)
+        share, kappa = agreement(np.array(test.column("hard").to_pylist()), rules_hard)
+        log.info("%s judge vs the rules judge on %d test instances: hard-set agreement %.3f, kappa %.3f",
+                 backend, len(ids), share, kappa)
+        report["agreement_with_rules"] = share
+        if np.isfinite(kappa):
+            report["kappa_with_rules"] = kappa
+    return report
 
 
 def judge_hard_set(splits: pa.Table, language: pa.Table, instances: pa.Table, cfg: dict, seed: int,
@@ -155,20 +227,13 @@ def judge_hard_set(splits: pa.Table, language: pa.Table, instances: pa.Table, cf
         raise ValueError(f"{len(missing)} test instances absent from the instances table, e.g. {missing[0]}")
     test_rows = instances.take(pa.array([row_of[t] for t in test_ids], pa.int64()))
     if kind == "rules":
-        scores = hard_scores(test_rows, set(s["hard_set"]["common_materials"]))
-        ties = np.array([rng_for(seed, "language", "judge", t).random() for t in test_ids])
-        n_hard = int(round(s["hard_set"]["fraction"] * len(test)))
-        hard = np.zeros(len(test), dtype=bool)
-        hard[np.lexsort((ties, -scores))[:n_hard]] = True
+        hard, scores = _rules_judge(test_rows, test_ids, s["hard_set"], seed)
         answers = ["A" if h else "B" for h in hard]
         replies, judged_scores = [None] * len(test), scores.tolist()
     else:
-        summaries = {i: (sm, st) for i, sm, st in zip(*(language.column(c).to_pylist()
-                                                        for c in ("instance_id", "summary", "status")))}
-        descriptions = []
-        for t, row in zip(test_ids, test_rows.to_pylist()):
-            summary, status = summaries.get(t, (None, "missing"))
-            descriptions.append(summary if status == "ok" and summary else paragraph(row))
+        columns = (language.column(c).to_pylist() for c in ("instance_id", "summary", "status"))
+        summaries = {i: sm for i, sm, st in zip(*columns) if not st.startswith("failed")}
+        descriptions = [summaries.get(t) or paragraph(row) for t, row in zip(test_ids, test_rows.to_pylist())]
         answers, replies = _llm_judge(descriptions, s, cache_dir)
         hard = np.array([a == "A" for a in answers], dtype=bool)
         judged_scores = [None] * len(test)

@@ -15,6 +15,7 @@ DEFAULTS: dict = {
     "summary": {
         "backend": "rules",  # rules | local | openai
         "max_new_tokens": 160,
+        "unfaithful": "replace",  # a summary failing the faithfulness check: replace | keep | drop
         "rules": {
             "density_ratio": 1.5,  # densest/lightest named when max/min density >= this
             "friction_gap": 0.1,  # highest/lowest friction named when max - min >= this
@@ -24,6 +25,9 @@ DEFAULTS: dict = {
     "local": {
         "model_path": None,  # null = the bundled SmolLM2-135M-Instruct GGUF
         "batch_size": 8,
+        "repetition_penalty": 1.0,  # on tokens the reply already holds (not the prompt's); 1 = off
+        "no_repeat_ngram_size": 6,  # no token n-gram twice in a reply; 0 = off
+        "stop_at_paragraph_end": True,  # the reply ends at its first line break after some text
     },
     "openai": {
         "base_url": "https://api.openai.com/v1",
