@@ -3,6 +3,7 @@
 seed: 0
 shards: 4          # every per-shard stage splits its work this many ways; artefacts do not depend on it
 gravity: 9.81      # m/s^2, along -z
+max_mem_mb: null   # MB one cluster job can get (your nodes' memory): caps the heavy rules' computed mem_mb
 
 tracking:
   enabled: true

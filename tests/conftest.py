@@ -1,4 +1,6 @@
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -6,6 +8,19 @@ import pytest
 import trimesh
 
 REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile")]
+CI_CONFIG = REPO / "tests" / "ten_objects.yaml"
+
+
+@pytest.fixture(scope="session")
+def ci_run(tmp_path_factory):
+    """The whole DAG on the ten-object CI subset, run locally on 2 cores once per session: its
+    working directory (tests/test_workflow.py checks it, tests/test_slurm_live.py compares with it)."""
+    workdir = tmp_path_factory.mktemp("ci-run")
+    proc = subprocess.run([*SNAKEMAKE, "--directory", str(workdir), "--configfile", str(CI_CONFIG), "--cores", "2"],
+                          capture_output=True, text=True, timeout=1800)
+    assert proc.returncode == 0, f"the local ten-object run failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
+    return workdir
 
 
 def write_obj(path: Path, mesh: trimesh.Trimesh) -> None:

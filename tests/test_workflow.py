@@ -14,11 +14,9 @@ import urllib.request
 import pandas as pd
 import pytest
 
-from conftest import REPO
+from conftest import CI_CONFIG, REPO, SNAKEMAKE
 
 pytestmark = pytest.mark.workflow
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile")]
-CI_CONFIG = REPO / "tests" / "ten_objects.yaml"
 MESHES_CONFIG = REPO / "tests" / "ten_meshes.yaml"
 
 
@@ -35,13 +33,6 @@ def planned_rules(proc) -> set[str]:
     """Rule names in a dry run's job table."""
     table = proc.stdout.split("Job stats:")[-1]
     return set(re.findall(r"^([a-z_]+)\s+\d+$", table, flags=re.M)) - {"total"}
-
-
-@pytest.fixture(scope="session")
-def ci_run(tmp_path_factory):
-    workdir = tmp_path_factory.mktemp("ci-run")
-    snakemake(workdir, "--cores", "2")
-    return workdir
 
 
 def test_dag_produces_objects_instances_and_figures(ci_run):

@@ -59,3 +59,154 @@ def profiled_targets(wildcards):
     """Every target but the profile's own (read when the DAG is built, after every rule file has
     added its targets): the profile starts when every other job of the run has finished."""
     return [target for target in ALL_TARGETS if target not in rules.profile_run.output]
+
+
+# Cluster resources of the heavy rules, those that hold every shard's data, computed from the
+# run's object and instance counts (the Slurm profiles submit each job with them; a local run
+# only schedules with them, so they never change an artefact). Each rule's model, in JOB_SIZES:
+# peak memory = a fixed base (interpreter, torch, models: measured on the ten-object config, whose
+# data is negligible) + so many copies of the data it holds per object and per instance (the
+# in-memory sizes below; the number of copies fitted to the default config's peak RSS), and CPU
+# seconds = a start-up + per object or instance at the rates measured on the default config.
+import math
+from dataclasses import dataclass
+
+import pyarrow.parquet
+from snakemake.common.tbdstring import TBDString
+from snakemake.exceptions import WorkflowError
+
+from phygrasp.objects.generator import CATEGORIES as GENERATOR_CATEGORIES
+
+# MiB in memory (Arrow, as the jobs read them) per row, measured on the default and ten-object
+# runs' files (2,048-point clouds, 64-d local features, at most 200 + 200 pairs per instance)
+VISION_FEATURES_MB = 0.262  # an object's local 2,048 x 64 float16 and global 1,024 float32 features
+CLOUD_MB = 0.052  # an object's xyz and normals, 2,048 x 3 float32, and part index
+TSDF_MB = 0.252  # an object's 40^3 float32 volume (VGN)
+GRASPS_MB = 0.041  # a labelled instance's every column: pairs with contacts and normals, map
+GRASPS_TRAINING_MB = 0.0145  # what the bridge network reads of it: pair indices, reasons, map
+LANGUAGE_FEATURE_MB = 0.0023  # an instance's 576 float32
+SUMMARY_MB = 0.0006  # an instance's paragraph and summary
+INSTANCE_MB = 0.0003  # an instance's materials, masses, inertia
+BRIDGE_OBJECT_MB = VISION_FEATURES_MB + CLOUD_MB  # what train_bridge and predict_grasps hold
+BRIDGE_INSTANCE_MB = GRASPS_TRAINING_MB + LANGUAGE_FEATURE_MB
+MEM_HEADROOM = 1.25  # requested over the modelled peak
+MEM_STEP_MB = 256
+RUNTIME_MARGIN = 2  # requested over the modelled CPU time (a job past its limit is killed)
+MIN_RUNTIME = 10  # minutes: start-up, staging, a busy node
+SPLIT = config["language"]["split"]  # shares of the labelled instances (about 2/3), applied to all
+
+
+@dataclass(frozen=True)
+class JobSize:
+    """Peak memory mem_mb + mem_mb_per_object x objects + mem_mb_per_instance x instances (MiB)
+    and CPU seconds cpu_s + cpu_s_per_object x objects + cpu_s_per_instance x instances."""
+
+    mem_mb: float
+    mem_mb_per_object: float = 0.0
+    mem_mb_per_instance: float = 0.0
+    cpu_s: float = 60.0
+    cpu_s_per_object: float = 0.0
+    cpu_s_per_instance: float = 0.0
+
+    def need_mb(self, objects, instances):
+        return self.mem_mb + self.mem_mb_per_object * objects + self.mem_mb_per_instance * instances
+
+    def cpu_seconds(self, objects, instances):
+        return self.cpu_s + self.cpu_s_per_object * objects + self.cpu_s_per_instance * instances
+
+
+JOB_SIZES = {
+    # 600 MiB of imports + the networks' activations, 1,550 MiB at the default pass of 512 points x
+    # 16 clouds (2,147 MiB measured on the default config), in proportion to points_per_pass x
+    # batch_size; + 3 copies of every cloud (Arrow, numpy, torch). 771 CPU-s on the default
+    # config, 1.94 s per training object and epoch (both networks): 2 s here
+    "pretrain_vision": JobSize(
+        mem_mb=600 + 1550 * config["features"]["vision"]["points_per_pass"] * config["features"]["vision"]["batch_size"] / (512 * 16),
+        mem_mb_per_object=3 * CLOUD_MB,
+        cpu_s_per_object=2.0 * config["features"]["vision"]["epochs"] * SPLIT["train"]),
+    # 570 MiB (ten objects) + 3 copies of every object's vision features and cloud (fitted: 2.3
+    # copies for 622-709 MiB on the default config's 204 objects); 12 CPU-s there
+    "probe_features": JobSize(mem_mb=570, mem_mb_per_object=3 * (VISION_FEATURES_MB + CLOUD_MB), cpu_s_per_object=0.1),
+    # 1,400 MiB: SmolLM2 and its pass over features.language_probe.max_instances summaries (1,410 MiB
+    # on the default config) + 3 copies of every instance's feature, summary and materials; 149
+    # CPU-s there, mostly that pass
+    "probe_language": JobSize(mem_mb=1400, mem_mb_per_instance=3 * (LANGUAGE_FEATURE_MB + SUMMARY_MB + INSTANCE_MB),
+                              cpu_s=150, cpu_s_per_instance=0.01),
+    # 700 MiB (ten objects) + 6.5 copies of every object's vision features and cloud and every
+    # instance's pairs, map and language feature (fitted: 6.1 copies for 1,024-1,325 MiB on the
+    # default config: the reader's Arrow tables, their row selection and numpy arrays, the training
+    # objects' local features in float32). 220 instance-epochs per CPU-second (207-256 CPU-s for 40
+    # epochs there, 249 per s). The scaling curve's models hold the same data and train on less.
+    **dict.fromkeys(["train_bridge", "train_bridge_fraction"], JobSize(
+        mem_mb=700, mem_mb_per_object=6.5 * BRIDGE_OBJECT_MB, mem_mb_per_instance=6.5 * BRIDGE_INSTANCE_MB,
+        cpu_s_per_instance=config["network"]["epochs"] * SPLIT["train"] / 220)),
+    # train_bridge's data in 4.5 copies (fitted: 4.1 copies for 943-1,092 MiB on the default config,
+    # 600-681 MiB on ten objects); 0.1 CPU-s per test instance (38-63 CPU-s there, 0.05-0.09)
+    **dict.fromkeys(["predict_grasps", "predict_grasps_unchecked", "predict_grasps_fraction"], JobSize(
+        mem_mb=680, mem_mb_per_object=4.5 * BRIDGE_OBJECT_MB, mem_mb_per_instance=4.5 * BRIDGE_INSTANCE_MB,
+        cpu_s_per_instance=0.1 * SPLIT["test"])),
+    # 630 MiB (ten objects) + 2 copies of every object's TSDF and every instance's labels (fitted:
+    # 1.6 copies for 867 MiB on the default config); 67 CPU-s there for 12 epochs, 0.027 s per
+    # object and epoch: 0.04 s here
+    "train_vgn": JobSize(mem_mb=630, mem_mb_per_object=2 * TSDF_MB, mem_mb_per_instance=2 * GRASPS_MB,
+                         cpu_s_per_object=0.04 * config["vgn"]["train"]["epochs"]),
+    # 400 MiB (ten objects) + 2 copies of every object's cloud; the few drawn instances' maps are small
+    "plot_affordance_comparison": JobSize(mem_mb=400, mem_mb_per_object=2 * CLOUD_MB),
+}
+
+
+def dataset_size():
+    """(objects, instances) of this run: the generator writes per_category objects of each
+    category; any other source's count is its catalogue's (merge_objects writes it), None before
+    (a dry run then lists the computed resources as <TBD>). Every object gets
+    materials.configs_per_object instances."""
+    objects = config["objects"]
+    if objects["source"] == "synthetic":
+        n_objects = objects["per_category"] * len(objects["categories"] or GENERATOR_CATEGORIES)
+    elif os.path.exists("results/objects/objects.parquet"):
+        n_objects = pyarrow.parquet.read_metadata("results/objects/objects.parquet").num_rows
+    else:
+        return None
+    return n_objects, n_objects * config["materials"]["configs_per_object"]
+
+
+def check_node_limit(rulename, objects, instances):
+    """The modelled peak of a JOB_SIZES rule (MiB), or a WorkflowError naming it when that
+    exceeds config max_mem_mb."""
+    size, limit = JOB_SIZES[rulename], config["max_mem_mb"]
+    need = size.need_mb(objects, instances)
+    if limit is not None and need > limit:
+        raise WorkflowError(
+            f"rule {rulename} needs about "
+            f"{need:,.0f} MB for {objects:,} objects and {instances:,} instances "
+            f"({size.mem_mb:,.0f} MB + {size.mem_mb_per_object:.3g} MB per object + {size.mem_mb_per_instance:.3g} MB "
+            f"per instance: JOB_SIZES in workflow/rules/common.smk), more than max_mem_mb = {limit:,} MB, the most "
+            "one job can get. Give it nodes with more memory (and max_mem_mb their size), or fewer objects "
+            "(objects.per_category).")
+    return need
+
+
+def job_mem_mb(wildcards, attempt, rulename):
+    """mem_mb of a JOB_SIZES rule: its modelled peak x MEM_HEADROOM x the attempt (a retry asks
+    for more), in steps of MEM_STEP_MB, and no more than config max_mem_mb."""
+    size = dataset_size()
+    if size is None:
+        return TBDString()
+    request = MEM_STEP_MB * math.ceil(check_node_limit(rulename, *size) * MEM_HEADROOM * attempt / MEM_STEP_MB)
+    return request if config["max_mem_mb"] is None else min(request, config["max_mem_mb"])
+
+
+def job_runtime(wildcards, attempt, rulename):
+    """runtime (minutes) of a JOB_SIZES rule: its modelled CPU time x RUNTIME_MARGIN x the
+    attempt, and at least MIN_RUNTIME."""
+    size = dataset_size()
+    if size is None:
+        return TBDString()
+    return max(MIN_RUNTIME, math.ceil(JOB_SIZES[rulename].cpu_seconds(*size) * RUNTIME_MARGIN * attempt / 60))
+
+
+# A job that cannot fit stops the run here, before any job starts (a resource is evaluated only
+# when its job is about to run); a catalogue that merge_objects has yet to write is checked then.
+if dataset_size() is not None:
+    for rulename in JOB_SIZES:
+        check_node_limit(rulename, *dataset_size())

@@ -115,6 +115,9 @@ rule train_vgn:
         train=config["vgn"]["train"] | {"max_width": config["gripper"]["max_width"]},
         seed=config["seed"],
     threads: 1
+    resources:
+        mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
+        runtime=job_runtime,
     log:
         "results/logs/evaluation/train_vgn.log",
     benchmark:
@@ -308,6 +311,9 @@ rule plot_affordance_comparison:
     params:
         n_figures=GRASP["n_figures"],
         seed=config["seed"],
+    resources:
+        mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
+        runtime=job_runtime,
     log:
         "results/logs/evaluation/plot_affordance_comparison.log",
     benchmark:

@@ -16,6 +16,9 @@ rule pretrain_vision:
         split=config["language"]["split"],
         seed=config["seed"],
     threads: 1
+    resources:
+        mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
+        runtime=job_runtime,
     priority: CRITICAL_PATH
     log:
         "results/logs/features/pretrain_vision.log",
@@ -94,6 +97,9 @@ rule probe_features:
         split=config["language"]["split"],
         points_per_object=FEAT["probe"]["points_per_object"],
         seed=config["seed"],
+    resources:
+        mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
+        runtime=job_runtime,
     log:
         "results/logs/features/probe_features.log",
     benchmark:
@@ -121,6 +127,9 @@ rule probe_language:
         language=FEAT["language"],
         seed=config["seed"],
     threads: 1
+    resources:
+        mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
+        runtime=job_runtime,
     log:
         "results/logs/features/probe_language.log",
     benchmark:

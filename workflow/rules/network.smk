@@ -26,6 +26,9 @@ rule train_bridge:
         seed=config["seed"],
         train_fraction=1.0,
     threads: 1
+    resources:
+        mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
+        runtime=job_runtime,
     priority: CRITICAL_PATH
     log:
         "results/logs/network/train_bridge-{variant}.log",
@@ -49,6 +52,9 @@ rule predict_grasps:
         gripper=config["gripper"],
         device=NET["device"],
     threads: 1
+    resources:
+        mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
+        runtime=job_runtime,
     priority: CRITICAL_PATH
     log:
         "results/logs/network/predict_grasps-{variant}.log",

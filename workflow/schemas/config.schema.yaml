@@ -21,6 +21,16 @@ properties:
     exclusiveMinimum: 0
     default: 9.81
     description: m/s^2, along -z of the object frame
+  max_mem_mb:
+    type: [integer, "null"]
+    minimum: 1
+    default: null
+    description: >
+      MB of memory one cluster job can get (Slurm: the RealMemory of the partition's largest node,
+      `sinfo -o "%P %m"`, less what the site keeps back); null = no limit. Read only by the heavy
+      rules' computed mem_mb (workflow/rules/common.smk), so it never changes an artefact or reruns
+      a job: a computed request above it asks for exactly this much, and a rule whose modelled peak
+      is above it stops the run before any job starts, naming the rule, its need and the data it holds
   tracking:
     $section: tracking.schema.yaml
   objects:

@@ -1,5 +1,6 @@
 # Slurm workflow profile with a GPU for the two training rules: workflow/profiles/slurm plus
-# `gres: gpu:1` (and a shorter runtime) on pretrain_vision and train_bridge. Everything else,
+# `gres: gpu:1` and a runtime for one GPU on pretrain_vision and train_bridge (their memory is
+# computed by the rule, as with the CPU profile: the data is held in host memory). Everything else,
 # including the documentation of each key, is in workflow/profiles/slurm/config.v8+.yaml
 # (tests/test_profiles.py checks that the two files differ only there).
 #
@@ -7,11 +8,10 @@
 #
 # Add your GPU partition to both rules (slurm_partition: gpu) or pick a model (gres: gpu:a100:1).
 executor: slurm
-rerun-incomplete: true  # as workflow/profiles/default: a killed job is rerun, not a stop
 jobs: 256                  # jobs queued at once
 latency-wait: 60           # s, for shared file systems
 retries: 1
-rerun-incomplete: true
+rerun-incomplete: true  # as workflow/profiles/default: a killed job is rerun, not a stop
 printshellcmds: true
 
 default-resources:
@@ -64,8 +64,7 @@ set-resources:
     mem_mb: 4096
     runtime: 60
     cpus_per_task: 1
-  pretrain_vision:
-    mem_mb: 16384
+  pretrain_vision:           # mem_mb computed by the rule; runtime on one GPU
     runtime: 240
     cpus_per_task: 1
     gres: gpu:1
@@ -81,18 +80,13 @@ set-resources:
     mem_mb: 4096
     runtime: 30
     cpus_per_task: 1
-  probe_features:
-    mem_mb: 16384
-    runtime: 120
+  probe_features:            # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  train_bridge:            # every shard's features in memory (CUDA: on the GPU)
-    mem_mb: 32768
+  train_bridge:              # mem_mb computed by the rule; runtime on one GPU
     runtime: 480
     cpus_per_task: 1
     gres: gpu:1
-  predict_grasps:
-    mem_mb: 32768
-    runtime: 240
+  predict_grasps:            # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   rank_analytical:
     mem_mb: 2048
@@ -118,9 +112,7 @@ set-resources:
     mem_mb: 8192
     runtime: 120
     cpus_per_task: 1
-  train_vgn:               # ~14 s per epoch per 300 objects on 2 cores; paper scale ~1,300 s
-    mem_mb: 16384
-    runtime: 720
+  train_vgn:                 # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   predict_vgn:
     mem_mb: 4096
@@ -134,9 +126,7 @@ set-resources:
     mem_mb: 2048
     runtime: 15
     cpus_per_task: 1
-  plot_affordance_comparison:   # a few instances' maps; reads every shard's clouds and labels
-    mem_mb: 4096
-    runtime: 15
+  plot_affordance_comparison:  # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   plot_success_rates:
     mem_mb: 1024
@@ -150,21 +140,13 @@ set-resources:
     mem_mb: 2048
     runtime: 10
     cpus_per_task: 1
-  probe_language:          # one LM pass over a seeded subset, then linear probes
-    mem_mb: 8192
-    runtime: 60
+  probe_language:            # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  predict_grasps_unchecked:
-    mem_mb: 32768
-    runtime: 240
+  predict_grasps_unchecked:  # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  train_bridge_fraction:   # the scaling curve: at most half the training set each
-    mem_mb: 32768
-    runtime: 1440
+  train_bridge_fraction:     # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  predict_grasps_fraction:
-    mem_mb: 32768
-    runtime: 240
+  predict_grasps_fraction:   # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   simulate_top1_fraction:
     mem_mb: 4096

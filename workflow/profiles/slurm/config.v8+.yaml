@@ -4,27 +4,36 @@
 #   snakemake --workflow-profile workflow/profiles/slurm [--configfile configs/paper-scale.yaml]
 #
 # Every key is a snakemake command-line option; only `executor: slurm` needs the plugin (the
-# resources below are plain Snakemake resources that the plugin maps to sbatch: mem_mb -> --mem,
+# resources are plain Snakemake resources that the plugin maps to sbatch: mem_mb -> --mem,
 # runtime (minutes) -> --time, cpus_per_task -> --cpus-per-task, slurm_partition -> -p,
-# slurm_account -> -A, gres -> --gres). Set your site's account / partition with e.g.
-#   --default-resources slurm_account=abc slurm_partition=cpu   (replaces default-resources below:
-#   repeat mem_mb/runtime/cpus_per_task there) or edit this file's default-resources.
+# slurm_account -> -A, gres -> --gres). Set your site's account and partition with
+#   --default-resources slurm_account=abc slurm_partition=cpu
+# (this replaces default-resources below, which no rule needs: every rule's mem_mb, runtime and
+# cpus_per_task are set here or by the rule itself) or edit default-resources in a copy of this file.
 # For a GPU on train_bridge and pretrain_vision use workflow/profiles/slurm-gpu instead (same
 # file plus `gres: gpu:1` on those two rules; network.device: auto picks CUDA when present).
 #
-# Sizes: the per-shard rules are sized for <= ~1,200 instances (~110 objects) per shard, which
-# holds for the default config (204 objects / 4 shards) and configs/paper-scale.yaml
-# (28,611 objects / 256 shards). Measured on the default config (shared 2-core machine):
-# label_grasps 77-85 s per shard of ~610 instances, read_objects 1-3 s, sample_clouds ~4 s.
-# Runtimes carry a ~10x margin. The all-shard rules (pretrain_vision, train_bridge,
-# predict_grasps, probe_features) load every shard's features: at paper scale the local vision
-# features alone are 28,611 x 2048 x 64 float16 = 7.5 GB, hence their memory.
+# Sizes. The heavy rules, those that hold every shard's data (pretrain_vision, probe_features,
+# probe_language, train_bridge, predict_grasps and their copies, train_vgn,
+# plot_affordance_comparison), compute mem_mb and runtime from the run's object and instance
+# counts (JOB_SIZES in workflow/rules/common.smk: each rule's model and the numbers it comes from):
+# 0.5-1.8 GB each on the ten-object config, at most 2.8 GB on the default config, and at paper
+# scale 4-113 GB (train_bridge 113 GB, predict_grasps 79, train_vgn 48, probe_features 35). They are
+# listed below without mem_mb / runtime, which would replace the computed values. Give the memory
+# one job can get on your nodes as `--config max_mem_mb=20000`: a larger computed request is
+# lowered to it, and a rule whose modelled peak exceeds it stops the run before any job starts,
+# naming the rule and what it needs. A retry (retries: 1) asks for twice the memory and time,
+# within that limit.
+# The other rules have fixed sizes (at most 8 GB, which max_mem_mb does not lower), for <= ~1,200
+# instances (~110 objects) per shard, which holds for the default config (204 objects / 4 shards)
+# and configs/paper-scale.yaml (28,611 objects / 256 shards); peak RSS <= 1.4 GB per job on the
+# default config. Measured there (shared 2-core machine): label_grasps 77-85 s per shard of ~610
+# instances, read_objects 1-3 s, sample_clouds ~4 s; their runtimes carry a ~10x margin.
 executor: slurm
-rerun-incomplete: true  # as workflow/profiles/default: a killed job is rerun, not a stop
 jobs: 256                  # jobs queued at once
 latency-wait: 60           # s, for shared file systems
 retries: 1
-rerun-incomplete: true
+rerun-incomplete: true  # as workflow/profiles/default: a killed job is rerun, not a stop
 printshellcmds: true
 
 default-resources:
@@ -77,9 +86,7 @@ set-resources:
     mem_mb: 4096
     runtime: 60
     cpus_per_task: 1
-  pretrain_vision:
-    mem_mb: 16384
-    runtime: 1440
+  pretrain_vision:           # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   extract_vision:
     mem_mb: 4096
@@ -93,17 +100,11 @@ set-resources:
     mem_mb: 4096
     runtime: 30
     cpus_per_task: 1
-  probe_features:
-    mem_mb: 16384
-    runtime: 120
+  probe_features:            # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  train_bridge:            # every shard's features in memory; CPU: 20 epochs over ~174k instances
-    mem_mb: 32768
-    runtime: 2880
+  train_bridge:              # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  predict_grasps:
-    mem_mb: 32768
-    runtime: 240
+  predict_grasps:            # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   rank_analytical:
     mem_mb: 2048
@@ -129,9 +130,7 @@ set-resources:
     mem_mb: 8192
     runtime: 120
     cpus_per_task: 1
-  train_vgn:               # ~14 s per epoch per 300 objects on 2 cores; paper scale ~1,300 s
-    mem_mb: 16384
-    runtime: 720
+  train_vgn:                 # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   predict_vgn:
     mem_mb: 4096
@@ -145,9 +144,7 @@ set-resources:
     mem_mb: 2048
     runtime: 15
     cpus_per_task: 1
-  plot_affordance_comparison:   # a few instances' maps; reads every shard's clouds and labels
-    mem_mb: 4096
-    runtime: 15
+  plot_affordance_comparison:  # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   plot_success_rates:
     mem_mb: 1024
@@ -161,21 +158,13 @@ set-resources:
     mem_mb: 2048
     runtime: 10
     cpus_per_task: 1
-  probe_language:          # one LM pass over a seeded subset, then linear probes
-    mem_mb: 8192
-    runtime: 60
+  probe_language:            # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  predict_grasps_unchecked:
-    mem_mb: 32768
-    runtime: 240
+  predict_grasps_unchecked:  # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  train_bridge_fraction:   # the scaling curve: at most half the training set each
-    mem_mb: 32768
-    runtime: 1440
+  train_bridge_fraction:     # mem_mb and runtime computed by the rule
     cpus_per_task: 1
-  predict_grasps_fraction:
-    mem_mb: 32768
-    runtime: 240
+  predict_grasps_fraction:   # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   simulate_top1_fraction:
     mem_mb: 4096
