@@ -69,13 +69,13 @@ def test_the_ten_object_dag_on_slurm_reproduces_the_local_tables(slurm, ci_run, 
     assert proc.returncode == 0, f"the Slurm run failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
 
     # every job but the target rule ran as a Slurm job of this run, with the computed sizes
-    jobs = sacct("-X", "--starttime", started, "--format", "JobID,Comment,Account,Partition,ReqMem,Timelimit,State")
+    jobs = sacct("-X", "--units", "M", "--starttime", started, "--format", "JobID,Comment,Account,Partition,ReqMem,Timelimit,State")
     ran = {}
     for jobid, comment, account, partition, req_mem, timelimit, state in jobs:
         rule = re.fullmatch(r"rule_(\w+?)(_wildcards_.*)?", comment)
         assert rule, f"job {jobid} is not the plugin's: {comment!r}"
         assert (account, partition, state) == (ACCOUNT, PARTITION, "COMPLETED"), f"job {jobid} ({comment}): {state}"
-        ran.setdefault(rule.group(1), set()).add((int(req_mem.rstrip("M")), minutes(timelimit)))
+        ran.setdefault(rule.group(1), set()).add((round(float(req_mem.rstrip("M"))), minutes(timelimit)))
     assert ran == {rule: sizes for rule, sizes in wanted.items() if rule != "all"}
 
     tables = sorted(p.name for p in (ci_run / "results" / "tables").glob("*.csv"))
