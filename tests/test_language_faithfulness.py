@@ -40,6 +40,7 @@ FAITHFUL = [
     (CHAIR, "The chair has a glass leg 1, a glass leg 2 and a wooden seat. The legs are very fragile: avoid them, "
             "hold the seat."),
     (MUG, "The mug is fragile. Hold it by the handle."),
+    (MUG, "The mug has a ceramic body and a rubber handle."),  # porcelain is a ceramic
 ]
 
 UNFAITHFUL = [  # (row, summary, the claim type that must fail)
@@ -96,6 +97,9 @@ def test_failures_name_the_claim_and_what_is_wrong():
     failures = check_summary(text, MUG, PARAMS)
     assert [c for c, _ in failures] == ["material", "pairing", "number"]  # CLAIMS order, one per type
     assert dict(failures)["material"] == "silver" and dict(failures)["pairing"] == "porcelain handle"
+    assert check_summary("Hold the handles.", KETTLE, PARAMS) == []  # the plural of a part it has
+    assert check_summary("The kettle has two wooden handles.", MUG, PARAMS)[0] == ("material", "wooden")
+    assert check_summary("Hold the blades.", KETTLE, PARAMS) == [("part", "blades")]  # as the summary says it
 
 
 CATEGORIES = {"mug": ["body", "handle"], "kettle": ["body", "spout", "handle", "lid"], "bowl": ["body", "foot"],

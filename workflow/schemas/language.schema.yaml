@@ -24,7 +24,7 @@ properties:
       model_path: {type: [string, "null"], default: null, description: "null = bundled SmolLM2-135M-Instruct GGUF; else a .gguf file, a folder with one, or a HF model folder"}
       batch_size: {type: integer, minimum: 1, default: 8, description: "prompts per left-padded generate() call (1 = bit-exact shard invariance)"}
       repetition_penalty: {type: number, exclusiveMinimum: 0, default: 1.0, description: "divides the logits of tokens the reply already holds (the reply's tokens only, not the prompt's, whose part and material names it must repeat); 1 = off"}
-      no_repeat_ngram_size: {type: integer, minimum: 0, default: 6, description: "no n-gram of this many tokens twice in a reply (the reply's tokens only): breaks generation loops; 0 = off"}
+      no_repeat_ngram_size: {type: integer, minimum: 0, default: 4, description: "no n-gram of this many tokens twice in a reply (the reply's tokens only): breaks generation loops; 0 = off"}
       stop_at_paragraph_end: {type: boolean, default: true, description: "the reply ends at its first line break after some text (the prompt asks for one paragraph)"}
   openai:
     type: object

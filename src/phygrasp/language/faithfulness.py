@@ -14,7 +14,8 @@ rules backend). Claim types (:data:`CLAIMS`, the order failures are reported in)
 - ``repetition``: a 6-word sequence said three times or more (a generation loop);
 - ``part``: a part the object does not have (a part name of the generator's categories, or of
   the instance's own parts);
-- ``material``: a material (the material table's names) the instance does not have;
+- ``material``: a material (the material table's names) the instance does not have (a generic
+  "wood" or "ceramic" is right for any of its kinds, :data:`MATERIAL_KINDS`);
 - ``pairing``: a material attached to a part made of something else ("a steel handle", "the
   handle, made of steel", "the handle is steel");
 - ``number``: a value that is not the instance's (a density, friction or grasp probability not in
@@ -62,6 +63,8 @@ KNOWN_PARTS = ("base", "blade", "blades", "body", "bowl", "cap", "face", "foot",
                "switch", "tip")
 MATERIAL_ALIASES = {"wooden": "wood", "golden": "gold", "aluminium": "aluminum", "silicone": "silicon",
                     "fibreglass": "fiberglass"}
+# a generic name is right for any of its kinds ("a wooden handle" of plywood, "a ceramic body" of porcelain)
+MATERIAL_KINDS = {"wood": ("wood", "plywood", "bamboo"), "ceramics": ("ceramics", "porcelain", "terracotta")}
 AMBIGUOUS_MATERIALS = {"lead"}  # also a verb: a material only where it is attached to a part
 
 _TOKEN = re.compile(r"\d+(?:,\d{3})+(?:\.\d+)?|\d+(?:\.\d+)?|[a-z][a-z0-9]*(?:'[a-z]+)?|[.;:!?,%]")
@@ -208,7 +211,7 @@ def _repetition(tokens: list[_Token]) -> Failure | None:
 def _names(tokens: list[_Token], row: Mapping) -> list[Failure]:
     """Parts the instance lacks, materials it lacks, materials attached to the wrong part."""
     materials = list(row["part_material"])
-    failures = [("part", t.name) for t in tokens if t.kind == "part" and not t.parts]
+    failures = [("part", t.text) for t in tokens if t.kind == "part" and not t.parts]
     respectively, start = set(), 0  # "the body and the lid are steel and glass respectively": no pairs read
     for k, tok in enumerate([*tokens, _Token(".", "punct")]):
         if tok.kind == "punct" and tok.text in _SENTENCE_END:
@@ -221,9 +224,10 @@ def _names(tokens: list[_Token], row: Mapping) -> list[Failure]:
         part = None if k in respectively else _attached_part(tokens, k)
         if part is None and tok.name in AMBIGUOUS_MATERIALS:
             continue
-        if tok.name not in materials:
+        kinds = MATERIAL_KINDS.get(tok.name, (tok.name,))
+        if not set(kinds) & set(materials):
             failures.append(("material", tok.text))
-        elif part is not None and part.parts and all(materials[i] != tok.name for i in part.parts):
+        elif part is not None and part.parts and all(materials[i] not in kinds for i in part.parts):
             failures.append(("pairing", f"{tok.text} {part.name}"))
     return failures
 

@@ -26,7 +26,7 @@ DEFAULTS: dict = {
         "model_path": None,  # null = the bundled SmolLM2-135M-Instruct GGUF
         "batch_size": 8,
         "repetition_penalty": 1.0,  # on tokens the reply already holds (not the prompt's); 1 = off
-        "no_repeat_ngram_size": 6,  # no token n-gram twice in a reply; 0 = off
+        "no_repeat_ngram_size": 4,  # no token n-gram twice in a reply; 0 = off
         "stop_at_paragraph_end": True,  # the reply ends at its first line break after some text
     },
     "openai": {
