@@ -226,3 +226,15 @@ def test_the_log_to_profile_is_the_newest_that_finished_a_job_up_to_the_running_
     assert profile.log_to_profile(logs.parents[1]) == later
     monkeypatch.setenv(profile.SNAKEMAKE_LOG_ENV, str(logs / "2026-12-03T090000.000000.snakemake.log"))
     assert profile.log_to_profile(logs.parents[1]) == run[1]  # never a later invocation's
+
+
+def test_a_cluster_run_is_profiled_against_the_cores_its_jobs_held(run):
+    # what the Slurm executor plugin's invocation logs instead: no core count, "rule" not
+    # "localrule", a submission line per job
+    log = run[1]
+    log.write_text(LOG.replace("Provided cores: 2\nRules claiming more threads will be scaled down.\n", "Provided remote nodes: 256\n")
+                   .replace("localrule ", "rule ").replace("    resources: tmpdir=/tmp\n", "    resources: tmpdir=<TBD>\nJob 0 has been submitted with SLURM jobid 70 (log: x.log).\n"))
+    run_profile = profile.load_profile(*run)
+    assert run_profile.on_cluster and (run_profile.cores, run_profile.wall_s) == (CORES, WALL_S)  # two jobs at once at most
+    assert len(run_profile.jobs) == 7
+    assert "Wall time 2:25 (min:s) on a cluster, at most 2 cores held at once, 290 core-s" in profile.profile_table(run_profile, "test")

@@ -8,6 +8,7 @@ path, and the share of the cores that sat idle.
     load_profile(benchmark_root, snakemake_log) -> RunProfile
     profile_table(profile, source)              -> markdown
     plot_profile(profile, out_png)              -> Path
+    cores_held(jobs)                            -> cores held by jobs over time
     log_to_profile(workdir)                     -> Path of the newest log of an invocation that ran jobs
 
 Benchmark files are ``<root>/<stage>/<rule>-<wildcards>.tsv``; a job is named ``<stage>/<rule>-<wildcards>``
@@ -35,7 +36,7 @@ JOB_STARTED = re.compile(_STAMP + r"(?:local)?(?:rule|checkpoint) (?P<rule>\w+):
 JOB_FINISHED = re.compile(_STAMP + r"Finished jobid: (?P<jobid>\d+) ")
 JOB_FIELD = re.compile(r"^ {4}(\w+): (.*)$", re.M)
 RUN_DATE = re.compile(r"^ +Date: (.+)$", re.M)
-RUN_CORES = re.compile(r"^Provided cores: (\d+)$", re.M)
+RUN_CORES = re.compile(r"^Provided cores: (\d+)$", re.M)  # a local run; a cluster run has "Provided remote nodes"
 
 
 def benchmark_job(path) -> str:
@@ -109,9 +110,10 @@ def critical_path(jobs: pd.DataFrame) -> pd.DataFrame:
 class RunProfile:
     jobs: pd.DataFrame  # job_timeline joined with read_benchmarks; start, end in seconds from the run's start
     critical_path: pd.DataFrame  # critical_path(jobs)
-    cores: int
+    cores: int          # the local run's --cores; a cluster run's peak of cores its jobs held at once
     wall_s: float       # from the run's start (Snakemake's header) to the end of its last finished job
     log: Path
+    on_cluster: bool    # jobs submitted to a cluster (an executor plugin), not run on local cores
 
     @property
     def idle_share(self) -> float:
@@ -124,18 +126,33 @@ class RunProfile:
         return 1.0 - (self.jobs.threads * self.jobs.s).sum() / (self.cores * self.wall_s)
 
 
+def cores_held(jobs: pd.DataFrame) -> pd.Series:
+    """Cores held by jobs from each start or end on (index: seconds or minutes, as ``jobs``'
+    start and end): +threads at a job's start, -threads at its end."""
+    events = pd.concat([pd.Series(jobs.threads.to_numpy(), jobs.start), pd.Series(-jobs.threads.to_numpy(), jobs.end)])
+    return events.groupby(level=0).sum().cumsum()
+
+
 def load_profile(benchmark_root, snakemake_log) -> RunProfile:
-    """The profile of the jobs that finished in the invocation logged in ``snakemake_log``."""
+    """The profile of the jobs that finished in the invocation logged in ``snakemake_log``. A
+    cluster run has no core count of its own: its idle share is taken against the most cores its
+    jobs held at once."""
     text = Path(snakemake_log).read_text()
     run_start = pd.Timestamp(RUN_DATE.search(text)[1])
     timeline = job_timeline(snakemake_log)
     jobs = timeline.merge(read_benchmarks(benchmark_root)[["job", "s", "cpu_time", "max_rss"]], on="job", how="left")
     jobs[["start", "end"]] = jobs[["start", "end"]].apply(lambda t: (t - run_start).dt.total_seconds())
-    return RunProfile(jobs, critical_path(jobs), int(RUN_CORES.search(text)[1]), float(jobs.end.max()), Path(snakemake_log))
+    local_cores = RUN_CORES.search(text)
+    cores = int(local_cores[1]) if local_cores else int(cores_held(jobs).max())
+    return RunProfile(jobs, critical_path(jobs), cores, float(jobs.end.max()), Path(snakemake_log), on_cluster=not local_cores)
 
 
 def _clock(seconds: float) -> str:
     return f"{int(seconds // 60)}:{int(seconds % 60):02d}"
+
+
+def _cores(profile: RunProfile) -> str:
+    return f"a cluster, at most {profile.cores} cores held at once" if profile.on_cluster else f"{profile.cores} cores"
 
 
 def _core_seconds(jobs: pd.DataFrame, by: list[str], total_cpu: float) -> pd.DataFrame:
@@ -148,7 +165,7 @@ def profile_table(profile: RunProfile, source: str) -> str:
     jobs, cpu = profile.jobs, profile.jobs.cpu_time.sum()
     lines = [f"<!-- {source}, from {profile.log.name} and the jobs' benchmark files -->", "",
              f"**Time profile of the run** (the {len(jobs)} jobs that finished before it was made)", "",
-             f"Wall time {_clock(profile.wall_s)} (min:s) on {profile.cores} cores, {profile.cores * profile.wall_s:,.0f} core-s; "
+             f"Wall time {_clock(profile.wall_s)} (min:s) on {_cores(profile)}, {profile.cores * profile.wall_s:,.0f} core-s; "
              f"the jobs used {cpu:,.0f} CPU core-s, so {100 * profile.idle_share:.0f} % of the core time was idle "
              f"({100 * profile.unheld_share:.0f} % with no job on the core). Critical path: {len(profile.critical_path)} jobs, "
              f"{profile.critical_path.s.sum():,.0f} s of job time and {profile.critical_path.waited.sum():,.0f} s of waiting "
@@ -186,12 +203,10 @@ def plot_profile(profile: RunProfile, out_png) -> Path:
     gantt.barh(np.arange(len(jobs)), minutes.end - minutes.start, left=minutes.start, color=jobs.stage.map(colour).tolist(),
                edgecolor=np.where(on_path, "black", "none"), linewidth=1.2)
     gantt.set(ylabel="job (by start)", ylim=(len(jobs), -1), yticks=[],
-              title=f"{_clock(profile.wall_s)} (min:s) on {profile.cores} cores: {len(jobs)} jobs, "
+              title=f"{_clock(profile.wall_s)} (min:s) on {_cores(profile)}: {len(jobs)} jobs, "
                     f"{100 * profile.idle_share:.0f} % of the core time idle (critical path outlined)")
     gantt.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=colour[s], label=s) for s in stages], fontsize=8, loc="upper right")
-    # cores held: +threads at each start, -threads at each end
-    events = pd.concat([pd.Series(jobs.threads.to_numpy(), minutes.start), pd.Series(-jobs.threads.to_numpy(), minutes.end)])
-    events = events.groupby(level=0).sum().cumsum()
+    events = cores_held(jobs.assign(start=minutes.start, end=minutes.end))
     held.step(np.r_[0.0, events.index], np.r_[0, events.to_numpy()], where="post")
     held.axhline(profile.cores, color="grey", linestyle="--", linewidth=0.8)
     held.set(xlabel="minutes from the start of the run", ylabel="cores held", ylim=(0, max(profile.cores, events.max()) + 0.5))
