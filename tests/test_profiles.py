@@ -20,6 +20,7 @@ import pytest
 import yaml
 
 from conftest import CI_CONFIG, REPO
+from phygrasp.projection import dry_run_job_counts
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "workflow" / "Snakefile")]
 PROFILES = REPO / "workflow" / "profiles"
@@ -50,12 +51,6 @@ def snakemake(workdir, *args, check=True):
     if check:
         assert proc.returncode == 0, f"snakemake {' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
     return proc.stdout + proc.stderr
-
-
-def job_counts(out: str) -> dict[str, int]:
-    """{rule: jobs} from a dry run's job stats table."""
-    table = out.split("Job stats:")[-1].split("Reasons:")[0]
-    return {k: int(v) for k, v in re.findall(r"^([a-z_0-9]+)\s+(\d+)$", table, flags=re.M) if k != "total"}
 
 
 def listed_resources(out: str) -> dict[str, list[dict[str, str]]]:
@@ -161,7 +156,7 @@ def test_gpu_profile_is_the_slurm_profile_plus_gpus_on_the_training_rules():
 
 def test_ten_object_dry_run_lists_the_profile_sizes_and_small_computed_ones(dry_run):
     out = dry_run("--configfile", str(CI_CONFIG))
-    counts = job_counts(out)
+    counts = dry_run_job_counts(out)
     assert counts["label_grasps"] >= 1 and counts["train_bridge"] >= 1 and counts["all"] == 1
     listed, fixed = listed_resources(out), load("slurm")["set-resources"]
     for job in listed["label_grasps"]:
@@ -230,7 +225,7 @@ def test_another_source_is_sized_by_its_catalogue(dry_run, core_profile, tmp_pat
 @pytest.mark.skipif(not PLUGIN, reason="snakemake-executor-plugin-slurm is not installed: `--executor slurm` cannot be parsed without it")
 def test_dry_run_with_the_slurm_executor(tmp_path):
     out = snakemake(tmp_path / "wd", "-n", "--workflow-profile", str(PROFILES / "slurm"), "--configfile", str(CI_CONFIG))
-    assert job_counts(out)["label_grasps"] >= 1
+    assert dry_run_job_counts(out)["label_grasps"] >= 1
 
 
 def test_paper_scale_config_matches_the_paper():
@@ -252,12 +247,12 @@ def test_paper_scale_config_matches_the_paper():
 def test_paper_scale_dag_grows_with_shards_not_objects(dry_run, tmp_path):
     """Per-shard rules get one job per shard, and the job count does not change with the number
     of objects (1,683 or 1 per category)."""
-    big = job_counts(dry_run("--configfile", str(PAPER)))
+    big = dry_run_job_counts(dry_run("--configfile", str(PAPER)))
     assert big["label_grasps"] == big["read_objects"] == big["extract_vision"] == 256
-    small = job_counts(dry_run("--configfile", str(PAPER), "--config", "shards=8"))
+    small = dry_run_job_counts(dry_run("--configfile", str(PAPER), "--config", "shards=8"))
     one = tmp_path / "one_per_category.yaml"
     one.write_text("objects:\n  per_category: 1\n")
-    tiny = job_counts(dry_run("--configfile", str(PAPER), str(one), "--config", "shards=8"))
+    tiny = dry_run_job_counts(dry_run("--configfile", str(PAPER), str(one), "--config", "shards=8"))
     assert small == tiny
     per_shard = {r for r in big if big[r] % 256 == 0 and big[r] // 256 == small[r] // 8 and small[r] % 8 == 0 and big[r] > 8}
     assert {"read_objects", "sample_materials", "label_grasps", "simulate_grasps"} <= per_shard

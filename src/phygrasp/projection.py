@@ -4,6 +4,7 @@ the work the rule does, each scaled to the target.
 
     run_units(results, cfg)                    -> Units of a finished run (counted in its tables)
     target_units(cfg, run)                     -> Units a config would have (the run's label yield)
+    dry_run_job_counts(dry_run)                -> {rule: jobs} of a DAG, from ``snakemake -n``'s output
     project(jobs, run, target, target_jobs)    -> DataFrame: one row per rule, core-hours at the target
     projection_table(projection, run, target)  -> markdown: stage by stage, then rule by rule
 
@@ -17,6 +18,7 @@ larger of their two sizes, so the projection errs high rather than low.
 
 from __future__ import annotations
 
+import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -97,6 +99,12 @@ def target_units(cfg: dict, run: Units) -> Units:
     return Units(objects=objects, instances=instances, labelled=labelled, train=labelled * split["train"],
                  test=labelled * split["test"], test_objects=test_objects, epochs=cfg["network"]["epochs"],
                  cgn_objects=_cgn_objects(cfg, test_objects))
+
+
+def dry_run_job_counts(dry_run: str) -> dict[str, int]:
+    """{rule: jobs} from the job stats table of a dry run's output."""
+    table = dry_run.split("Job stats:")[-1].split("Reasons:")[0]
+    return {k: int(v) for k, v in re.findall(r"^([a-z_0-9]+)\s+(\d+)$", table, flags=re.M) if k != "total"}
 
 
 def project(jobs: pd.DataFrame, run: Units, target: Units, target_jobs: dict[str, int]) -> pd.DataFrame:

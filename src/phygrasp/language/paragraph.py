@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Mapping, Sequence
 
-FRAGILITY_WORDS = {1: "very fragile", 2: "fragile", 3: "normal", 4: "tough", 5: "very tough"}
+from phygrasp.materials import FRAGILITY_WORDS
 
 
 def words(identifier: str) -> str:

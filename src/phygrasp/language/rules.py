@@ -21,7 +21,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from phygrasp.language.paragraph import FRAGILITY_WORDS, article, enumerate_words, part_labels, words
+from phygrasp.language.paragraph import article, enumerate_words, part_labels, words
+from phygrasp.materials import FRAGILITY_WORDS
 
 _NUMBERS = ["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten"]
 HEAVY_SHARE = 0.6  # a part holding this share of the mass is where the advice grasps (low torque)
