@@ -137,12 +137,12 @@ JOB_SIZES = {
     # default config: the reader's Arrow tables, their row selection and numpy arrays, the training
     # objects' local features in float32). 220 instance-epochs per CPU-second (207-256 CPU-s for 40
     # epochs there, 249 per s). The scaling curve's models hold the same data and train on less.
-    **dict.fromkeys(["train_bridge", "train_bridge_fraction"], JobSize(
+    **dict.fromkeys(["train_bridge", "train_bridge_fraction", "train_bridge_choice"], JobSize(
         mem_mb=700, mem_mb_per_object=6.5 * BRIDGE_OBJECT_MB, mem_mb_per_instance=6.5 * BRIDGE_INSTANCE_MB,
         cpu_s_per_instance=config["network"]["epochs"] * SPLIT["train"] / 220)),
     # train_bridge's data in 4.5 copies (fitted: 4.1 copies for 943-1,092 MiB on the default config,
     # 600-681 MiB on ten objects); 0.1 CPU-s per test instance (38-63 CPU-s there, 0.05-0.09)
-    **dict.fromkeys(["predict_grasps", "predict_grasps_unchecked", "predict_grasps_fraction"], JobSize(
+    **dict.fromkeys(["predict_grasps", "predict_grasps_unchecked", "predict_grasps_fraction", "predict_grasps_choice"], JobSize(
         mem_mb=680, mem_mb_per_object=4.5 * BRIDGE_OBJECT_MB, mem_mb_per_instance=4.5 * BRIDGE_INSTANCE_MB,
         cpu_s_per_instance=0.1 * SPLIT["test"])),
     # 630 MiB (ten objects) + 2 copies of every object's TSDF and every instance's labels (fitted:

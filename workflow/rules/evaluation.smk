@@ -173,15 +173,21 @@ rule decompose_objects:
         "../scripts/decompose_objects.py"
 
 
+# what a simulation job reads besides the ranked pairs (simulate_grasps and its copies)
+SIM_SHARD_DATA = dict(
+    instances="results/instances/shard-{shard}.parquet",
+    objects="results/objects/shard-{shard}.parquet",
+    meshes="results/objects/meshes/shard-{shard}",
+    hulls="results/sim/hulls/shard-{shard}",
+    clouds="results/clouds/shard-{shard}.parquet",
+    splits="results/splits/splits.parquet",
+)
+
+
 rule simulate_grasps:
     input:
         pairs=method_pairs,
-        instances="results/instances/shard-{shard}.parquet",
-        objects="results/objects/shard-{shard}.parquet",
-        meshes="results/objects/meshes/shard-{shard}",
-        hulls="results/sim/hulls/shard-{shard}",
-        clouds="results/clouds/shard-{shard}.parquet",
-        splits="results/splits/splits.parquet",
+        **SIM_SHARD_DATA,
     output:
         "results/sim/{method}/shard-{shard}.parquet",
     params:

@@ -42,12 +42,7 @@ use rule predict_grasps as predict_grasps_fraction with:
 use rule simulate_grasps as simulate_top1_fraction with:
     input:
         pairs="results/scaling/{variant}/{fraction}/test.parquet",
-        instances="results/instances/shard-{shard}.parquet",
-        objects="results/objects/shard-{shard}.parquet",
-        meshes="results/objects/meshes/shard-{shard}",
-        hulls="results/sim/hulls/shard-{shard}",
-        clouds="results/clouds/shard-{shard}.parquet",
-        splits="results/splits/splits.parquet",
+        **SIM_SHARD_DATA,
     output:
         "results/scaling/{variant}/{fraction}/sim-{shard}.parquet",
     params:

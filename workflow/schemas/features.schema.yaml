@@ -46,6 +46,13 @@ properties:
       max_instances: {type: integer, minimum: 2, default: 300, description: "train + test instances whose summaries the sweep encodes (a seeded subset, each split keeping its share; a few minutes on one core for SmolLM2, mostly the probe fits); the pipeline's feature is probed on all of them"}
       layers: {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true, default: [6, 19, 30], description: "hidden_states indices swept (0 = embeddings, at most the model's block count: SmolLM2 has 30); the configured features.language layer is always added"}
       poolings: {type: array, items: {type: string, enum: [mean, last]}, minItems: 1, uniqueItems: true, default: [mean, last], description: poolings swept (as features.language.pooling); the configured one is always added}
+  language_choice:
+    type: object
+    additionalProperties: false
+    description: "the full network retrained on the language feature of other layers and poolings, top-1 simulated and its maps scored on the same test set beside the main run's full and no_language models: the full-vs-w/o-language gap of each choice (compare_language_choices); results/tables/language_choice.{csv,md}"
+    properties:
+      enabled: {type: boolean, default: true, description: include compare_language_choices in the default targets}
+      choices: {type: array, items: {type: string, pattern: "^[0-9]+-(mean|last)$"}, minItems: 1, uniqueItems: true, default: ["19-last", "6-mean"], description: "<layer>-<pooling> of each retrained model (as features.language.layer and pooling); the configured feature is the main run's"}
   probe:
     type: object
     additionalProperties: false

@@ -24,8 +24,8 @@ SETS = ("general", "hard")
 def scaling_points(trials: dict[tuple[str, float], pa.Table], maps: dict[tuple[str, float], pa.Table], truth: pa.Table,
                    splits: pd.DataFrame, n_train: int) -> pd.DataFrame:
     """Rows (variant, fraction, n_train, general/hard top-1 rate, lo, hi, n, and the mean SIM on
-    the test set) from SIM_TRIALS ``trials`` and PREDICTED_AFFORDANCE ``maps`` keyed on
-    (variant, fraction); ``truth`` holds the ground-truth maps (instance_id, affordance)."""
+    the test set and on its hard set) from SIM_TRIALS ``trials`` and PREDICTED_AFFORDANCE ``maps``
+    keyed on (variant, fraction); ``truth`` holds the ground-truth maps (instance_id, affordance)."""
     test = splits[splits.split == "test"]
     sets = {"general": sorted(test.instance_id), "hard": sorted(test[test.hard].instance_id)}
     rows = []
@@ -34,8 +34,9 @@ def scaling_points(trials: dict[tuple[str, float], pa.Table], maps: dict[tuple[s
         for name in SETS:
             r = rate(t, sets[name], 1)
             row.update({f"{name}_top1_{k}": r[k] for k in ("rate", "lo", "hi", "n")})
-        scored = metrics.table_metrics(variant, maps[(variant, fraction)], truth)
+        scored = metrics.table_metrics(variant, maps[(variant, fraction)], truth).set_index("instance_id")
         row["sim"] = float(scored["sim"].mean())
+        row["hard_sim"] = float(scored["sim"].reindex(sets["hard"]).mean())
         rows.append(row)
     return pd.DataFrame(rows)
 

@@ -174,6 +174,22 @@ set-resources:
     mem_mb: 4096
     runtime: 10
     cpus_per_task: 1
+  extract_language_choice:  # as extract_language, another layer or pooling
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  train_bridge_choice:       # mem_mb and runtime computed by the rule
+    cpus_per_task: 1
+  predict_grasps_choice:     # mem_mb and runtime computed by the rule
+    cpus_per_task: 1
+  simulate_top1_choice:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  compare_language_choices:
+    mem_mb: 4096
+    runtime: 10
+    cpus_per_task: 1
   make_success_tables:
     mem_mb: 2048
     runtime: 15

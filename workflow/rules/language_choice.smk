@@ -1,0 +1,118 @@
+# Which language feature to feed the network, judged by the network: the full model retrained on
+# the feature of other layers and poolings, top-1 simulated and its maps scored on the same test
+# set, each against the main run's w/o Language (features.language_choice; the configured
+# feature is the main run's full model).
+
+LANGUAGE_CHOICE = FEAT["language_choice"]
+CHOICES = LANGUAGE_CHOICE["choices"] if LANGUAGE_CHOICE["enabled"] else []
+
+
+wildcard_constraints:
+    choice=r"\d+-(mean|last)",
+
+
+def choice_language(wildcards):
+    """features.language with the choice's layer and pooling."""
+    layer, pooling = wildcards.choice.split("-")
+    return FEAT["language"] | {"layer": int(layer), "pooling": pooling}
+
+
+use rule extract_language as extract_language_choice with:
+    output:
+        "results/language_choice/{choice}/features/shard-{shard}.parquet",
+    params:
+        language=choice_language,
+    priority: 0
+    log:
+        "results/logs/language_choice/extract_language_choice-{choice}-{shard}.log",
+    benchmark:
+        "results/benchmarks/language_choice/extract_language_choice-{choice}-{shard}.tsv",
+
+
+# the full variant never reads the neutral sentence's feature; BridgeData takes the main run's
+CHOICE_DATA = BRIDGE_DATA | {"language": shard_paths("results/language_choice/{{choice}}/features/shard-{shard}.parquet")}
+
+
+use rule train_bridge as train_bridge_choice with:
+    input:
+        **CHOICE_DATA,
+    output:
+        directory("results/language_choice/{choice}/{variant}/model"),
+    priority: 0
+    log:
+        "results/logs/language_choice/train_bridge_choice-{choice}-{variant}.log",
+    benchmark:
+        "results/benchmarks/language_choice/train_bridge_choice-{choice}-{variant}.tsv",
+
+
+use rule predict_grasps as predict_grasps_choice with:
+    input:
+        **CHOICE_DATA,
+        model="results/language_choice/{choice}/{variant}/model",
+    output:
+        pairs="results/language_choice/{choice}/{variant}/test.parquet",
+        maps="results/language_choice/{choice}/{variant}/affordance.parquet",
+    priority: 0
+    log:
+        "results/logs/language_choice/predict_grasps_choice-{choice}-{variant}.log",
+    benchmark:
+        "results/benchmarks/language_choice/predict_grasps_choice-{choice}-{variant}.tsv",
+
+
+use rule simulate_grasps as simulate_top1_choice with:
+    input:
+        pairs="results/language_choice/{choice}/{variant}/test.parquet",
+        **SIM_SHARD_DATA,
+    output:
+        "results/language_choice/{choice}/{variant}/sim-{shard}.parquet",
+    params:
+        from_predictions=True,
+        pair_check=None,
+        method=lambda wildcards: f"{wildcards.variant}@{wildcards.choice}",
+        simulation=SIM_PARAMS,
+        gripper=config["gripper"],
+        top_k=1,
+    log:
+        "results/logs/language_choice/simulate_top1_choice-{choice}-{variant}-{shard}.log",
+    benchmark:
+        "results/benchmarks/language_choice/simulate_top1_choice-{choice}-{variant}-{shard}.tsv",
+
+
+def language_choice_inputs(wildcards):
+    """The retrained models' trials and maps, and the main run's: the configured feature (its
+    full model) and w/o Language; a function, so that a run without those variants never asks."""
+    return dict(
+        trials=[path for c in CHOICES for path in shard_paths(f"results/language_choice/{c}/full/sim-{{shard}}.parquet")],
+        maps=[f"results/language_choice/{c}/full/affordance.parquet" for c in CHOICES],
+        configured_trials=f"results/sim/{METHOD_OF['full']}/trials.parquet",
+        configured_maps="results/predictions/full/affordance.parquet",
+        configured_features=shard_paths("results/features/language/shard-{shard}.parquet")[0],
+        no_language_trials=f"results/sim/{METHOD_OF['no_language']}/trials.parquet",
+        no_language_maps="results/predictions/no_language/affordance.parquet",
+    )
+
+
+rule compare_language_choices:
+    input:
+        unpack(language_choice_inputs),
+        probes=rules.probe_language.output.csv if FEAT["language_probe"]["enabled"] else [],
+        grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        table=multiext("results/tables/language_choice", ".csv", ".md"),
+    params:
+        choices=CHOICES,
+    log:
+        "results/logs/language_choice/compare_language_choices.log",
+    benchmark:
+        "results/benchmarks/language_choice/compare_language_choices.tsv",
+    conda:
+        "../envs/core.yaml"
+    script:
+        "../scripts/compare_language_choices.py"
+
+
+# w/o Language and the configured feature are the main run's models
+if CHOICES and {"full", "no_language"} <= set(NET["variants"]):
+
+    ALL_TARGETS += rules.compare_language_choices.output
