@@ -24,7 +24,7 @@ def test_readme_has_the_generated_blocks_and_the_benchmark_block_is_current():
     text = (REPO / "README.md").read_text()
     sources = [m["src"] for m in sync_readme.BLOCK.finditer(text)]
     assert sources == ["results/tables/summary.md", "results/tables/scaling.md", "results/features/language_probe.md",
-                       "results/tables/time_profile.md", "bench/RESULTS.md"]
+                       "results/tables/language_choice.md", "results/tables/time_profile.md", "bench/RESULTS.md"]
     assert text.count("<!-- BEGIN generated:") == text.count("<!-- END generated -->") == len(sources)
     block = next(m for m in sync_readme.BLOCK.finditer(text) if m["src"] == "bench/RESULTS.md")
     assert block["body"].rstrip("\n") == (REPO / "bench" / "RESULTS.md").read_text().rstrip("\n")

@@ -3,7 +3,7 @@ from pathlib import Path
 import pandas as pd
 
 from phygrasp.evaluation.language_choice import NO_LANGUAGE, choice_rows, write_language_choice
-from phygrasp.features.language import read_language_features
+from phygrasp.features.language import POOLINGS, read_language_features
 from phygrasp.schemas import GRASPS, PREDICTED_AFFORDANCE, SIM_TRIALS, SPLITS, read_table, read_tables
 from phygrasp.tracking import log_parent_artifacts
 from phygrasp.workflow import job
@@ -15,7 +15,7 @@ with job(smk, "compare_language_choices") as run:
     trials = {c: read_tables(i.trials[n * n_shards : (n + 1) * n_shards], SIM_TRIALS) for n, c in enumerate(choices)}
     maps = {c: read_table(path, PREDICTED_AFFORDANCE) for c, path in zip(choices, i.maps)}
     info = read_language_features(i.configured_features)[2]  # the layer a null features.language.layer resolved to
-    configured = f"{info['layer']}-{info['pooling']}"
+    configured = f"{info['layer']}-{next(k for k, v in POOLINGS.items() if v == info['pooling'])}"
     trials[configured], maps[configured] = read_table(i.configured_trials, SIM_TRIALS), read_table(i.configured_maps, PREDICTED_AFFORDANCE)
     trials[NO_LANGUAGE], maps[NO_LANGUAGE] = read_table(i.no_language_trials, SIM_TRIALS), read_table(i.no_language_maps, PREDICTED_AFFORDANCE)
     splits = read_table(i.splits, SPLITS).to_pandas()
