@@ -1,7 +1,8 @@
 """Faithfulness and speed of the local summary backend, before and after its loop controls.
 
     .venv/bin/python bench/bench_summaries.py [--instances 200] [--shards "results/instances/shard-*.parquet"]
-        [--threads 2] [--max-new-tokens 160] [--after no_repeat_ngram_size=4 ...] [--out summaries.jsonl]
+        [--threads 2] [--max-new-tokens 160] [--after no_repeat_ngram_size=4 ...] [--settings before after]
+        [--out summaries.jsonl]
 
 Summarises one seeded sample of a run's instances with the bundled SmolLM2-135M-Instruct twice:
 ``before``, the loop controls off (repetition_penalty 1, no n-gram ban, no paragraph stop: the
@@ -88,6 +89,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--max-new-tokens", type=int, default=settings(None)["summary"]["max_new_tokens"])
     ap.add_argument("--after", nargs="*", default=[], metavar="KEY=VALUE", help="language.local overrides for 'after'")
+    ap.add_argument("--settings", nargs="+", choices=["before", "after"], default=["before", "after"],
+                    help="which settings to run (e.g. only 'after', to try other --after overrides)")
     ap.add_argument("--out", type=Path, help="write every summary and its status here (JSON lines)")
     args = ap.parse_args()
     import torch
@@ -99,7 +102,7 @@ def main() -> None:
     before.complete([summary_messages("There is a cup.")], 1)  # loads the model, outside the timing
     after.lm, after.tokenizer = before.lm, before.tokenizer
     results, records = [], []
-    for name, chat in (("before", before), ("after", after)):
+    for name, chat in ((n, c) for n, c in (("before", before), ("after", after)) if n in args.settings):
         result, recs = run_setting(name, chat, rows, args.max_new_tokens, s["summary"]["rules"])
         print(json.dumps(result), flush=True)
         results.append(result)
