@@ -55,6 +55,26 @@ def method_pairs(wildcards):
     return f"results/methods/{method}/shard-{wildcards.shard}.parquet"
 
 
+def choice_language(wildcards):
+    """features.language with the choice's layer and pooling."""
+    layer, pooling = wildcards.choice.split("-")
+    return FEAT["language"] | {"layer": int(layer), "pooling": pooling}
+
+
+def language_choice_inputs(wildcards):
+    """The retrained models' trials and maps, and the main run's: the configured feature (its
+    full model) and w/o Language; a function, so that a run without those variants never asks."""
+    return dict(
+        trials=[path for c in CHOICES for path in shard_paths(f"results/language_choice/{c}/full/sim-{{shard}}.parquet")],
+        maps=[f"results/language_choice/{c}/full/affordance.parquet" for c in CHOICES],
+        configured_trials=f"results/sim/{METHOD_OF['full']}/trials.parquet",
+        configured_maps="results/predictions/full/affordance.parquet",
+        configured_features=shard_paths("results/features/language/shard-{shard}.parquet")[0],
+        no_language_trials=f"results/sim/{METHOD_OF['no_language']}/trials.parquet",
+        no_language_maps="results/predictions/no_language/affordance.parquet",
+    )
+
+
 def profiled_targets(wildcards):
     """Every target but the profile's own (read when the DAG is built, after every rule file has
     added its targets): the profile starts when every other job of the run has finished."""

@@ -11,12 +11,6 @@ wildcard_constraints:
     choice=r"\d+-(mean|last)",
 
 
-def choice_language(wildcards):
-    """features.language with the choice's layer and pooling."""
-    layer, pooling = wildcards.choice.split("-")
-    return FEAT["language"] | {"layer": int(layer), "pooling": pooling}
-
-
 use rule extract_language as extract_language_choice with:
     output:
         "results/language_choice/{choice}/features/shard-{shard}.parquet",
@@ -76,20 +70,6 @@ use rule simulate_grasps as simulate_top1_choice with:
         "results/logs/language_choice/simulate_top1_choice-{choice}-{variant}-{shard}.log",
     benchmark:
         "results/benchmarks/language_choice/simulate_top1_choice-{choice}-{variant}-{shard}.tsv",
-
-
-def language_choice_inputs(wildcards):
-    """The retrained models' trials and maps, and the main run's: the configured feature (its
-    full model) and w/o Language; a function, so that a run without those variants never asks."""
-    return dict(
-        trials=[path for c in CHOICES for path in shard_paths(f"results/language_choice/{c}/full/sim-{{shard}}.parquet")],
-        maps=[f"results/language_choice/{c}/full/affordance.parquet" for c in CHOICES],
-        configured_trials=f"results/sim/{METHOD_OF['full']}/trials.parquet",
-        configured_maps="results/predictions/full/affordance.parquet",
-        configured_features=shard_paths("results/features/language/shard-{shard}.parquet")[0],
-        no_language_trials=f"results/sim/{METHOD_OF['no_language']}/trials.parquet",
-        no_language_maps="results/predictions/no_language/affordance.parquet",
-    )
 
 
 rule compare_language_choices:
