@@ -16,9 +16,9 @@ TEXTS = [
 
 
 @pytest.fixture(scope="module")
-def tiny_lm(tmp_path_factory):
+def tiny_lm_folder(tmp_path_factory):
     from tokenizers import Tokenizer, models, pre_tokenizers, processors
-    from transformers import AutoModelForCausalLM, AutoTokenizer, LlamaConfig, LlamaForCausalLM, PreTrainedTokenizerFast
+    from transformers import LlamaConfig, LlamaForCausalLM, PreTrainedTokenizerFast
 
     folder = tmp_path_factory.mktemp("tiny-llama")
     words = sorted({w for t in TEXTS for w in t.replace(".", " .").split()})
@@ -42,6 +42,14 @@ def tiny_lm(tmp_path_factory):
         eos_token_id=3,
     )
     LlamaForCausalLM(cfg).save_pretrained(folder)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def tiny_lm(tiny_lm_folder):
+    from transformers import AutoModelForCausalLM, AutoTokenizer
+
+    folder = tiny_lm_folder
     model = AutoModelForCausalLM.from_pretrained(folder, local_files_only=True).eval()
     tokenizer = AutoTokenizer.from_pretrained(folder, local_files_only=True)
     tokenizer.padding_side = "left"  # as phygrasp.language.llm sets it for generation
@@ -142,6 +150,17 @@ def test_sweep_is_extract_language_per_layer_and_last_pools_the_last_real_token(
     assert np.abs(sweep[2, "last"] - sweep[2, "mean"]).max() > 1e-3
     with pytest.raises(ValueError, match="poolings"):
         language.extract_language(TEXTS, model, tok, 2, 3, "max")
+
+
+def test_one_pass_feature_sets_are_each_feature_alone_bit_for_bit(tiny_lm_folder):
+    wanted = [(None, "mean"), language.parse_choice("1-last"), language.parse_choice("3-mean")]
+    sets = language.feature_sets_from_path(TEXTS, str(tiny_lm_folder), wanted, batch_size=2)
+    assert [info["layer"] for _, info in sets] == [language.relative_layer(4), 1, 3]
+    for (feats, info), (layer, pooling) in zip(sets, wanted, strict=True):
+        alone, _, alone_info = language.language_features_from_path(TEXTS, str(tiny_lm_folder), layer, 2, pooling)
+        np.testing.assert_array_equal(feats, alone)
+        assert info == alone_info
+    assert not np.array_equal(sets[1][0], sets[2][0])
 
 
 def test_pooling_is_recorded_in_the_metadata(tiny_lm, tmp_path):

@@ -28,9 +28,12 @@ LABEL_PARAMS = STAGE_PARAMS["label"]
 FEAT = config["features"]
 OFFICIAL_VISION = bool(FEAT["vision"]["seg_checkpoint"] and FEAT["vision"]["cls_checkpoint"])
 VISION_MODEL = [] if OFFICIAL_VISION else ["results/features/vision_model"]
-LANGUAGE_CHOICE = FEAT["language_choice"]
-CHOICES = LANGUAGE_CHOICE["choices"] if LANGUAGE_CHOICE["enabled"] else []
 NET = config["network"]
+# the choices compared; w/o Language and the configured feature are the main run's models
+LANGUAGE_CHOICE = FEAT["language_choice"]
+CHOICES = (
+    LANGUAGE_CHOICE["choices"] if LANGUAGE_CHOICE["enabled"] and {"full", "no_language"} <= set(NET["variants"]) else []
+)
 EVAL = config["evaluation"]
 PHYGRASP = {("phygrasp" if v == "full" else f"phygrasp_{v}"): v for v in NET["variants"]}
 METHOD_OF = {variant: method for method, variant in PHYGRASP.items()}  # the main run's simulated method
@@ -100,12 +103,6 @@ def method_pairs(wildcards):
         root = "predictions-unchecked" if wildcards.method != method else "predictions"
         return f"results/{root}/{PHYGRASP[method]}/test.parquet"
     return f"results/methods/{method}/shard-{wildcards.shard}.parquet"
-
-
-def choice_language(wildcards):
-    """features.language with the choice's layer and pooling."""
-    layer, pooling = wildcards.choice.split("-")
-    return FEAT["language"] | {"layer": int(layer), "pooling": pooling}
 
 
 def language_choice_inputs(wildcards):

@@ -52,7 +52,9 @@ rule extract_language:
     input:
         "results/language/shard-{shard}.parquet",
     output:
-        "results/features/language/shard-{shard}.parquet",
+        # the language-choice features come from the same pass of the model
+        features="results/features/language/shard-{shard}.parquet",
+        choices=[f"results/language_choice/{c}/features/shard-{{shard}}.parquet" for c in CHOICES],
     log:
         "results/logs/features/extract_language-{shard}.log",
     benchmark:
@@ -62,6 +64,7 @@ rule extract_language:
         "../envs/torch.yaml"
     params:
         language=FEAT["language"],
+        choices=CHOICES,
     script:
         "../scripts/extract_language.py"
 

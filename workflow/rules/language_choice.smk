@@ -1,23 +1,11 @@
 # Which language feature to feed the network, judged by the network: the full model retrained on
 # the feature of other layers and poolings, top-1 simulated and its maps scored on the same test
 # set, each against the main run's w/o Language (features.language_choice; the configured
-# feature is the main run's full model).
+# feature is the main run's full model). Their features come from extract_language's one pass.
 
 
 wildcard_constraints:
     choice=r"\d+-(mean|last)",
-
-
-use rule extract_language as extract_language_choice with:
-    output:
-        "results/language_choice/{choice}/features/shard-{shard}.parquet",
-    log:
-        "results/logs/language_choice/extract_language_choice-{choice}-{shard}.log",
-    benchmark:
-        "results/benchmarks/language_choice/extract_language_choice-{choice}-{shard}.tsv"
-    priority: 0
-    params:
-        language=choice_language,
 
 
 # the full variant never reads the neutral sentence's feature; BridgeData takes the main run's
@@ -91,7 +79,6 @@ rule compare_language_choices:
         "../scripts/compare_language_choices.py"
 
 
-# w/o Language and the configured feature are the main run's models
-if CHOICES and {"full", "no_language"} <= set(NET["variants"]):
+if CHOICES:
 
     ALL_TARGETS += rules.compare_language_choices.output

@@ -1,4 +1,4 @@
-from phygrasp.features.language import feature_texts, language_features_from_path, write_language_features
+from phygrasp.features.language import feature_sets_from_path, feature_texts, parse_choice, write_language_features
 from phygrasp.schemas import LANGUAGE, read_table
 from phygrasp.workflow import job
 
@@ -7,8 +7,10 @@ with job(smk, "extract_language") as run:
     p = smk.params.language
     table = read_table(smk.input[0], LANGUAGE)
     texts = feature_texts(table.column("summary").to_pylist(), table.column("paragraph").to_pylist())
-    features, _, info = language_features_from_path(texts, p["model_path"], p["layer"], p["batch_size"], p["pooling"])
-    write_language_features(
-        smk.output[0], table.column("instance_id").to_pylist(), features, info["model"], info["layer"], info["pooling"]
-    )
+    wanted = [(p["layer"], p["pooling"]), *(parse_choice(c) for c in smk.params.choices)]
+    sets = feature_sets_from_path(texts, p["model_path"], wanted, p["batch_size"])
+    ids = table.column("instance_id").to_pylist()
+    for path, (features, info) in zip([smk.output.features, *smk.output.choices], sets, strict=True):
+        write_language_features(path, ids, features, info["model"], info["layer"], info["pooling"])
+    features, info = sets[0]
     run.log_metrics({"instances": len(texts), "dim": features.shape[1] if len(texts) else 0, "layer": info["layer"]})

@@ -17,7 +17,9 @@ on the batch it is in (up to floating-point summation order).
 
 Entry points: ``extract_language`` (one layer and pooling), ``pooled_hidden_states`` (several from
 one forward pass, for ``phygrasp.features.language_probe``), ``language_features_from_path``,
-``language_setup`` (the model, layer and pooling a trained network's features came from).
+``feature_sets_from_path`` (the configured feature and the language-choice features from one
+pass), ``parse_choice``, ``language_setup`` (the model, layer and pooling a trained network's
+features came from).
 """
 
 from __future__ import annotations
@@ -211,6 +213,27 @@ def language_features_from_path(
         neutral_feature(model, tokenizer, layer, pooling),
         {"model": name, "layer": layer, "pooling": POOLINGS[pooling]},
     )
+
+
+def parse_choice(choice: str) -> tuple[int, str]:
+    """(layer, pooling) of a ``features.language_choice.choices`` entry, ``"<layer>-<pooling>"``."""
+    layer, pooling = choice.split("-")
+    return int(layer), pooling
+
+
+def feature_sets_from_path(
+    texts: list[str], model_path: str | None, wanted: list[tuple[int | None, str]], batch_size: int = 16
+) -> list[tuple[np.ndarray, dict]]:
+    """For each (layer, pooling) of ``wanted`` (layer None = ``default_layer``): the texts' features
+    and {model, layer, pooling} as ``language_features_from_path`` gives them, bit for bit, all
+    from one forward pass per batch (``pooled_hidden_states``), so the language-choice features
+    cost no second pass of the model."""
+    from phygrasp.language.llm import load_causal_lm
+
+    model, tokenizer, name = load_causal_lm(model_path)
+    wanted = [(default_layer(model) if k is None else int(k), p) for k, p in wanted]
+    sets = pooled_hidden_states(texts, model, tokenizer, [k for k, _ in wanted], [p for _, p in wanted], batch_size)
+    return [(sets[k, p], {"model": name, "layer": k, "pooling": POOLINGS[p]}) for k, p in wanted]
 
 
 def language_setup(features: Path | None, model_path: str | None, layer: int | None) -> tuple[object, object, int, str]:
