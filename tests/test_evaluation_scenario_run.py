@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from trained_results import VISION, make_trained_results
 
-from phygrasp.config import validate
+from phygrasp.config import stage_params, validate
 from phygrasp.evaluation import scenario_run, scenarios
 from phygrasp.evaluation.tables import SCENARIO_COLUMNS, instance_success
 
@@ -60,7 +60,7 @@ def run(results, tmp_path_factory):
             table=[str(out / "tables" / f"table4_sim.{e}") for e in ("csv", "md", "tex")],
             trials=str(out / "sim" / "trials.parquet"),
         ),
-        params=Named(**scenario_run.scenario_params(config), seed=0, n_variants=1, work_dir=str(out / "work")),
+        params=Named(scenario=stage_params(config)["scenarios"], seed=0, n_variants=1, work_dir=str(out / "work")),
         wildcards=Named(),
         log=[str(out / "evaluate_scenarios.log")],
     )

@@ -133,6 +133,18 @@ def test_catalog_writes_meshes_that_load_back_identically(nested_mug, tmp_path):
     np.testing.assert_allclose(row["extents"], np.ptp(np.concatenate([p.vertices for p in parts]), axis=0))
 
 
+def test_mesh_base_is_the_tables_folder_only_when_its_meshes_are_the_declared_ones(nested_mug, tmp_path):
+    from phygrasp.objects import mesh_base
+
+    table, _ = build_objects(nested_mug, ["1001"], tmp_path, "meshes/shard-1", SIZES, 0.2, "partnet")
+    table_file = tmp_path / "shard-1.parquet"
+    assert mesh_base(table_file, str(tmp_path / "meshes/shard-1"), table) == tmp_path
+    assert mesh_base(table_file, [tmp_path / "meshes/shard-0", tmp_path / "meshes/shard-1"], table) == tmp_path
+    for wrong in (tmp_path / "meshes/shard-0", tmp_path / "meshes/shard-1x"):  # another shard; a prefix only
+        with pytest.raises(ValueError, match="object 1001: part mesh .* outside the declared mesh folders"):
+            mesh_base(table_file, wrong, table)
+
+
 def test_list_objects_filters_categories_and_caps_per_category(nested_mug):
     import shutil
 

@@ -28,6 +28,7 @@ import numpy as np
 import pyarrow as pa
 import trimesh
 
+from phygrasp.config import defaults
 from phygrasp.gripper import Gripper
 from phygrasp.network.checkpoint import TrainedModels
 from phygrasp.objects.frames import Frame, object_frame
@@ -37,7 +38,7 @@ from phygrasp.rng import rng_for
 log = logging.getLogger(__name__)
 
 NORMAL_NEIGHBOURS = 16
-DEFAULT_N_POINTS = 2048  # config grasps.n_points default, used when the results hold no clouds
+DEFAULT_N_POINTS = defaults("grasps")["n_points"]  # used when the results hold no clouds
 GRASPABLE_EXTENT_M = (
     0.02,
     2.0,

@@ -48,6 +48,17 @@ def job(smk, stage: str):
     run.end("FINISHED")
 
 
+def objects_input(inputs):
+    """(objects table, the folder its part paths are relative to) of a job whose rule declares
+    ``objects=`` (a shard's table) and ``meshes=`` (its mesh folder): ``phygrasp.objects.mesh_base``
+    checks that the table's meshes are the declared ones."""
+    from phygrasp.objects import mesh_base
+    from phygrasp.schemas import OBJECTS, read_table
+
+    objects = read_table(inputs.objects, OBJECTS)
+    return objects, mesh_base(inputs.objects, inputs.meshes, objects)
+
+
 def progress_logger(log: logging.Logger, what: str, every_s: float = 10.0):
     """A ``progress(done, total)`` callback that logs counts at most every ``every_s`` seconds."""
     last = [time.perf_counter()]

@@ -85,16 +85,7 @@ rule evaluate_scenarios:
     conda:
         "../envs/torch.yaml"
     params:
-        gripper=config["gripper"],
-        force_base=config["materials"]["fragility_force_base"],
-        n_points=GRASP["n_points"],
-        label=LABEL_PARAMS,
-        simulation=SIM_PARAMS,
-        contact_graspnet=CGN,
-        top_k=EVAL["top_k"],
-        inference=config["inference"],
-        features=config["features"],
-        device=NET["device"],
+        scenario=STAGE_PARAMS["scenarios"],
         seed=config["seed"],
         n_variants=EVAL["scenarios"]["n_variants"],
         work_dir="results/sim/scenarios/work",

@@ -2,7 +2,7 @@ from pathlib import Path
 
 import pyarrow as pa
 
-from phygrasp.evaluation.scenario_run import METHODS, PARAM_KEYS, run_scenarios
+from phygrasp.evaluation.scenario_run import METHODS, run_scenarios
 from phygrasp.evaluation.tables import tracked_metrics
 from phygrasp.network.checkpoint import TrainedModels
 from phygrasp.schemas import SIM_TRIALS, write_table
@@ -19,7 +19,7 @@ with job(smk, "evaluate_scenarios") as run:
             Path(smk.input.vision[0]) if smk.input.vision else None,  # one folder, or none (official checkpoints)
             Path(smk.input.neutral),
         ),
-        {k: getattr(p, k) for k in PARAM_KEYS},
+        p.scenario,
         p.seed,
         p.n_variants,
         Path(smk.output.table[0]).with_suffix(""),

@@ -1,17 +1,15 @@
 import logging
-from pathlib import Path
 
 from phygrasp.grasps import label_instances
 from phygrasp.gripper import Gripper
-from phygrasp.schemas import CLOUDS, GRASPS, INSTANCES, OBJECTS, REJECTS, read_table, write_table
-from phygrasp.workflow import job, progress_logger
+from phygrasp.schemas import CLOUDS, GRASPS, INSTANCES, REJECTS, read_table, write_table
+from phygrasp.workflow import job, objects_input, progress_logger
 
 smk = snakemake  # noqa: F821
 with job(smk, "label_grasps") as run:
     grasps, rejects, summary = label_instances(
         read_table(smk.input.instances, INSTANCES),
-        read_table(smk.input.objects, OBJECTS),
-        Path(smk.input.objects).parent,
+        *objects_input(smk.input),
         read_table(smk.input.clouds, CLOUDS),
         Gripper.from_config(smk.params.gripper),
         smk.params.label,

@@ -1,5 +1,3 @@
-from pathlib import Path
-
 from phygrasp.baselines.vgn.predict import predict_objects
 from phygrasp.baselines.vgn.tsdf import read_tsdfs
 from phygrasp.evaluation import evaluation_ids
@@ -7,7 +5,6 @@ from phygrasp.gripper import Gripper
 from phygrasp.schemas import (
     CLOUDS,
     INSTANCES,
-    OBJECTS,
     PREDICTED_AFFORDANCE,
     RANKED_PAIRS,
     SPLITS,
@@ -16,7 +13,7 @@ from phygrasp.schemas import (
     read_tables,
     write_table,
 )
-from phygrasp.workflow import job
+from phygrasp.workflow import job, objects_input
 
 smk = snakemake  # noqa: F821
 with job(smk, "predict_vgn") as run:
@@ -24,8 +21,7 @@ with job(smk, "predict_vgn") as run:
     pairs, maps = predict_objects(
         smk.input.model,
         read_tsdfs(read_table(smk.input.tsdf, VGN_TSDF)),
-        read_table(smk.input.objects, OBJECTS),
-        Path(smk.input.objects).parent,
+        *objects_input(smk.input),
         read_table(smk.input.clouds, CLOUDS),
         read_tables([smk.input.instances], INSTANCES, keep_ids=test),
         Gripper.from_config(smk.params.gripper),

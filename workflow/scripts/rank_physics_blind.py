@@ -1,12 +1,9 @@
-from pathlib import Path
-
 from phygrasp.baselines.analytical import physics_blind
 from phygrasp.evaluation import evaluation_ids
 from phygrasp.gripper import Gripper
 from phygrasp.schemas import (
     CLOUDS,
     INSTANCES,
-    OBJECTS,
     PREDICTED_AFFORDANCE,
     RANKED_PAIRS,
     SPLITS,
@@ -14,15 +11,14 @@ from phygrasp.schemas import (
     read_tables,
     write_table,
 )
-from phygrasp.workflow import job
+from phygrasp.workflow import job, objects_input
 
 smk = snakemake  # noqa: F821
 with job(smk, "rank_physics_blind") as run:
     test = evaluation_ids(read_table(smk.input.splits, SPLITS), None, smk.params.seed)
     pairs, rejects, maps = physics_blind(
         read_tables([smk.input.instances], INSTANCES, keep_ids=test),
-        read_table(smk.input.objects, OBJECTS),
-        Path(smk.input.objects).parent,
+        *objects_input(smk.input),
         read_table(smk.input.clouds, CLOUDS),
         Gripper.from_config(smk.params.gripper),
         smk.params.label,

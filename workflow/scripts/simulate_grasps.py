@@ -5,7 +5,6 @@ from phygrasp.gripper import Gripper
 from phygrasp.schemas import (
     CLOUDS,
     INSTANCES,
-    OBJECTS,
     PREDICTIONS,
     RANKED_PAIRS,
     SIM_TRIALS,
@@ -13,7 +12,7 @@ from phygrasp.schemas import (
     read_tables,
     write_table,
 )
-from phygrasp.workflow import job
+from phygrasp.workflow import job, objects_input
 
 smk = snakemake  # noqa: F821
 with job(smk, "simulate_grasps") as run:
@@ -33,8 +32,7 @@ with job(smk, "simulate_grasps") as run:
         pairs,
         p.method,
         instances,
-        read_table(smk.input.objects, OBJECTS),
-        Path(smk.input.objects).parent,
+        *objects_input(smk.input),
         gripper,
         p.simulation,
         Path(smk.input.hulls),

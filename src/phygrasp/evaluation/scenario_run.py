@@ -27,7 +27,6 @@ import numpy as np
 import pyarrow as pa
 
 from phygrasp.baselines import analytical, contact_graspnet
-from phygrasp.config import stage_params
 from phygrasp.evaluation import methods, scenarios, tables
 from phygrasp.gripper import Gripper
 from phygrasp.network.checkpoint import TrainedModels
@@ -36,36 +35,6 @@ from phygrasp.schemas import PREDICTIONS
 log = logging.getLogger(__name__)
 
 METHODS = ("analytical", "physics_blind", "contact_graspnet", "phygrasp")  # table row order
-PARAM_KEYS = (
-    "gripper",
-    "force_base",
-    "n_points",
-    "label",
-    "simulation",
-    "contact_graspnet",
-    "top_k",
-    "inference",
-    "features",
-    "device",
-)  # the ``params`` of run_scenarios (and of the rule)
-
-
-def scenario_params(config: dict) -> dict:
-    """The stage's ``PARAM_KEYS`` from a validated whole config (the rule passes the same ones,
-    the shared ones from the same ``config.stage_params``)."""
-    shared = stage_params(config)
-    return {
-        "gripper": config["gripper"],
-        "force_base": config["materials"]["fragility_force_base"],
-        "n_points": config["grasps"]["n_points"],
-        "label": shared["label"],
-        "simulation": shared["simulation"],
-        "contact_graspnet": shared["contact_graspnet"],
-        "top_k": config["evaluation"]["top_k"],
-        "inference": config["inference"],
-        "features": config["features"],
-        "device": config["network"]["device"],
-    }
 
 
 def phygrasp_predictions(
@@ -120,9 +89,9 @@ def run_scenarios(
     """Generate, label, rank and simulate the scenarios under ``work_dir`` (objects, meshes, hull
     cache) with the ``trained`` full model; write Table IV-sim to ``table_stem``.{csv,md,tex}.
 
-    ``params``: ``scenario_params`` keys. Returns ``trials`` (method -> SIM_TRIALS), ``labels``
-    (instance_id -> (banana | hammer | bottle, normal | challenging)), ``table`` (the written
-    paths) and ``counts`` (instances, pairs per method, rejects, Contact-GraspNet failures, seconds per phase)."""
+    ``params``: ``phygrasp.config.stage_params(config)["scenarios"]``. Returns ``trials`` (method ->
+    SIM_TRIALS), ``labels`` (instance_id -> (banana | hammer | bottle, normal | challenging)),
+    ``table`` (the written paths) and ``counts`` (instances, pairs per method, rejects, Contact-GraspNet failures, seconds per phase)."""
     from phygrasp.grasps import label_instances, sample_clouds
     from phygrasp.objects.catalog import build_objects
 
