@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/run_all.py [--ci] [--out bench/RESULTS.md]
 
-Runs bench_force_check, bench_simulation, bench_features and bench_training at modest sizes (one
+Runs bench_force_check, bench_simulation, bench_features, bench_training and bench_tracking at modest sizes (one
 after the other, so they do not compete for the cores), times `snakemake -n` on
 configs/paper-scale.yaml, and with --ci the whole workflow on tests/ten_objects.yaml in a temporary
 folder (minutes). Writes the rates as markdown, then the whole paper-scale DAG
@@ -97,6 +97,10 @@ def training() -> dict:
     out = bench("bench_training.py", "--objects", "16", "--configs", "4", "--epochs", "1")
     r = json.loads(out[out.index("{") :])
     return {"wall": r["train_loop_instances_per_s"], "per_cpu_s": r["instances_per_cpu_s"], "rss": r["peak_rss_mb"]}
+
+
+def tracking() -> dict:
+    return json.loads(bench("bench_tracking.py", "--repeats", "5").strip().splitlines()[-1])
 
 
 def snakemake(workdir: Path, *args: str) -> tuple[str, float]:
@@ -196,6 +200,11 @@ def table(
             f"{m['train']['per_cpu_s']:.1f}",
             "1 epoch of a few dozen instances: start-up and validation dominate; the projection below uses the default run's jobs",
         ),
+        (
+            "MLflow tracking CPU-s per job: spool record / opening the store",
+            f"{m['track']['spool_cpu_s_per_job']:.3f} / {m['track']['store_cpu_s_per_job']:.2f}",
+            f"{m['track']['ratio']:.0f}x: jobs write records, the invocation writes them into the store",
+        ),
         (f"snakemake -n on paper scale ({shards} shards), s", f"{dag_s:.1f}", "target <= 15 s"),
         (
             "CI subset end to end (tests/ten_objects.yaml, 2 cores), s",
@@ -232,7 +241,7 @@ def main() -> None:
         help="benchmark files of a finished default run (its tables beside them: peak RSS, projection, time profile)",
     )
     args = ap.parse_args()
-    m = {"fc": force_check(), "sim": simulation(), "feat": features(), "train": training()}
+    m = {"fc": force_check(), "sim": simulation(), "feat": features(), "train": training(), "track": tracking()}
     with tempfile.TemporaryDirectory() as tmp:
         dry_run, dag_s = snakemake(Path(tmp) / "dag", "-n", "--configfile", str(PAPER))
         ci_s = (

@@ -1,3 +1,4 @@
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -8,7 +9,7 @@ from phygrasp.workflow import job
 
 @pytest.fixture
 def clean_env(monkeypatch):
-    for key in (tracking.URI_ENV, tracking.PARENT_ENV, tracking.EXPERIMENT_ENV):
+    for key in (tracking.URI_ENV, tracking.PARENT_ENV, tracking.EXPERIMENT_ENV, tracking.SPOOL_ENV):
         monkeypatch.delenv(key, raising=False)
     yield monkeypatch
 
@@ -44,18 +45,48 @@ def test_parent_and_child_runs_land_in_sqlite(tmp_path, clean_env):
     assert top.data.params["objects.per_category"] == "2" and top.info.status == "FINISHED"
 
 
-def test_tracking_failure_is_logged_and_the_job_still_writes(tmp_path, clean_env):
-    garbage = tmp_path / "corrupt.db"
-    garbage.write_bytes(b"this is not an sqlite database" * 100)
-    clean_env.setenv(tracking.URI_ENV, f"sqlite:///{garbage}")
-    clean_env.setenv(tracking.PARENT_ENV, "nope")
-    clean_env.setenv(tracking.EXPERIMENT_ENV, "0")
+def test_jobs_never_open_the_store_and_a_broken_store_loses_no_record(tmp_path, clean_env):
+    from mlflow.tracking import MlflowClient
+
+    db = tmp_path / "mlflow.db"
+    parent = tracking.start_invocation(db, "exp", {}, repo=tmp_path)
+    good = db.read_bytes()
+    db.write_bytes(b"this is not an sqlite database" * 100)  # broken while the jobs run
     out = tmp_path / "artefact.txt"
-    with job(fake_snakemake(tmp_path), "read_objects") as run:
+    with job(fake_snakemake(tmp_path, shard="0"), "read_objects") as run:
         out.write_text("science")
         run.log_metrics({"objects": 1})
-    assert out.read_text() == "science"
-    assert "MLflow tracking failed" in (tmp_path / "job.log").read_text()
+        run.log_artifact(out)
+    out.write_text("overwritten later")  # the record holds its own copy
+    assert "MLflow tracking" not in (tmp_path / "job.log").read_text()  # the job never touched the store
+    assert tracking.end_invocation("FINISHED") == (0, 1)  # cannot be written: kept
+    spool = tmp_path / tracking.SPOOL_DIR
+    assert len(list(spool.glob("job-*.json"))) == 1
+
+    db.write_bytes(good)  # repaired: the next invocation writes it in, under the run it belonged to
+    tracking.start_invocation(db, "exp", {}, repo=tmp_path)
+    assert not list(spool.iterdir())
+    client = MlflowClient(tracking_uri=tracking.tracking_uri(db))
+    (child,) = client.search_runs([client.get_experiment_by_name("exp").experiment_id], "tags.stage = 'read_objects'")
+    assert child.data.tags["mlflow.parentRunId"] == parent and child.data.metrics["objects"] == 1
+    assert child.info.status == "FINISHED" and child.info.end_time >= child.info.start_time
+    (stored,) = client.list_artifacts(child.info.run_id)
+    assert (
+        Path(client.download_artifacts(child.info.run_id, stored.path, str(tmp_path / "dl"))).read_text() == "science"
+    )
+
+
+def test_a_job_that_never_ended_lands_as_killed(tmp_path, clean_env):
+    from mlflow.tracking import MlflowClient
+
+    db = tmp_path / "mlflow.db"
+    tracking.start_invocation(db, "exp", {}, repo=tmp_path)
+    tracking.JobRun("train_bridge", {"variant": "full"}).log_metrics({"epoch_loss": 0.5}, step=3)  # killed here
+    assert tracking.end_invocation("FAILED") == (1, 0)
+    client = MlflowClient(tracking_uri=tracking.tracking_uri(db))
+    (child,) = client.search_runs([client.get_experiment_by_name("exp").experiment_id], "tags.stage = 'train_bridge'")
+    assert child.info.status == "KILLED"
+    assert [(m.value, m.step) for m in client.get_metric_history(child.info.run_id, "epoch_loss")] == [(0.5, 3)]
 
 
 def test_job_failure_marks_the_run_failed_and_reraises(tmp_path, clean_env):
@@ -66,6 +97,7 @@ def test_job_failure_marks_the_run_failed_and_reraises(tmp_path, clean_env):
     with pytest.raises(RuntimeError):
         with job(fake_snakemake(tmp_path), "label_grasps"):
             raise RuntimeError("boom")
+    tracking.end_invocation("FAILED")
     client = MlflowClient(tracking_uri=tracking.tracking_uri(db))
     runs = client.search_runs([client.get_experiment_by_name("exp").experiment_id], "tags.stage = 'label_grasps'")
     assert runs[0].info.status == "FAILED"
@@ -74,7 +106,7 @@ def test_job_failure_marks_the_run_failed_and_reraises(tmp_path, clean_env):
 
 def test_without_parent_tracking_is_off(tmp_path, clean_env):
     with job(fake_snakemake(tmp_path), "x") as run:
-        assert run.run_id is None
+        assert run.record is None
 
 
 def test_parent_artefacts_and_metrics_land_beside_the_database(tmp_path, clean_env, monkeypatch):

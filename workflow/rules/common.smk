@@ -82,8 +82,15 @@ def start_tracking():
 
 
 def end_tracking(status):
+    """Write the jobs' spooled runs into the store and close the parent run."""
     if config["tracking"]["enabled"]:
-        tracking.end_invocation(status)
+        _, kept = tracking.end_invocation(status)
+        if kept:
+            print(
+                f"MLflow: {kept} run records could not be written into the store; they stay in "
+                f"{os.environ.get(tracking.SPOOL_ENV)} for the next invocation (see the warning above)",
+                file=sys.stderr,
+            )
 
 
 def warn_label_errors():
