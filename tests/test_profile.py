@@ -192,6 +192,35 @@ def test_benchmarks_are_named_by_stage_rule_and_wildcards_and_repeats_add_up(run
     assert jobs.loc["objects/generate_objects", "wildcards"] == ""
 
 
+def test_a_jobs_own_cpu_count_in_its_log_replaces_the_sampled_one(run):
+    logs = run[0].parent / "logs"
+    for job, line in {
+        "grasps/label_grasps-1": "INFO phygrasp.label_grasps: done label_grasps in 19.50 s, 19.25 CPU-s",
+        "objects/read_objects-0": "INFO phygrasp.read_objects: start read_objects",  # failed: no count
+        "network/train_bridge-full": "INFO phygrasp.train_bridge: done train_bridge in 19.9 s, 36.00 CPU-s",
+    }.items():
+        (logs / job).parent.mkdir(parents=True, exist_ok=True)
+        (logs / f"{job}.log").write_text(f"2026-12-02 10:01:35,000 {line}\n")
+    jobs = profile.read_benchmarks(run[0]).set_index("job")
+    assert jobs.loc["grasps/label_grasps-1", "cpu_time"] == 19.25  # sampled: 17
+    assert jobs.loc["objects/read_objects-0", "cpu_time"] == 18  # the benchmark's
+    assert jobs.loc["network/train_bridge-full", "cpu_time"] == 70  # repeated twice: the log has the last run
+    assert jobs.loc["objects/generate_objects", "cpu_time"] == 15  # no log
+
+
+def test_the_job_line_the_profile_reads_is_the_one_job_writes(tmp_path):
+    from types import SimpleNamespace
+
+    from phygrasp.workflow import job
+
+    log = tmp_path / "sample_materials-0.log"
+    smk = SimpleNamespace(log=[str(log)], wildcards={"shard": "0"}, params={})
+    with job(smk, "sample_materials"):
+        sum(i * i for i in range(200_000))
+    cpu = profile.job_cpu_seconds(log)
+    assert cpu is not None and cpu > 0
+
+
 def test_the_timeline_has_the_finished_jobs_with_their_times_threads_and_files(run):
     timeline = profile.job_timeline(run[1]).set_index("jobid")
     assert sorted(timeline.index) == [1, 3, 5, 6, 8, 9, 12]  # profile_run has not finished

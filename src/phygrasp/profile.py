@@ -3,6 +3,7 @@
 path, and the share of the cores that sat idle.
 
     read_benchmarks(root)                       -> one row per benchmark file under root
+    job_cpu_seconds(log_path)                   -> the CPU seconds a job counted itself
     job_timeline(snakemake_log)                 -> one row per job that finished in that invocation
     critical_path(jobs)                         -> the chain of jobs whose ends set the end of the run
     load_profile(benchmark_root, snakemake_log) -> RunProfile
@@ -36,6 +37,7 @@ JOB_STARTED = re.compile(_STAMP + r"(?:local)?(?:rule|checkpoint) (?P<rule>\w+):
 JOB_FINISHED = re.compile(_STAMP + r"Finished jobid: (?P<jobid>\d+) ")
 JOB_FIELD = re.compile(r"^ {4}(\w+): (.*)$", re.M)
 RUN_DATE = re.compile(r"^ +Date: (.+)$", re.M)
+JOB_CPU = re.compile(r"done \S+ in [\d.]+ s, ([\d.]+) CPU-s")  # phygrasp.workflow.job's last line
 RUN_CORES = re.compile(r"^Provided cores: (\d+)$", re.M)  # a local run; a cluster run has "Provided remote nodes"
 
 
@@ -45,10 +47,26 @@ def benchmark_job(path) -> str:
     return f"{path.parent.name}/{path.stem}"
 
 
+def job_cpu_seconds(log_path) -> float | None:
+    """The CPU seconds a job's process counted itself (``phygrasp.workflow.job``'s last line in its
+    log), or None (no log, or a job that did not finish through ``job``)."""
+    try:
+        found = JOB_CPU.findall(Path(log_path).read_text(errors="replace"))
+    except OSError:
+        return None
+    return float(found[-1]) if found else None
+
+
 def read_benchmarks(root) -> pd.DataFrame:
     """One row per benchmark file under ``root``: job, stage, rule, wildcards, s (wall seconds),
     cpu_time (CPU seconds of the job's processes), max_rss (MiB). A file of several measurements
-    (``repeat``) counts all of them; files holding only their header are left out."""
+    (``repeat``) counts all of them; files holding only their header are left out.
+
+    cpu_time is the job's own exact count from its log (``<root>/../logs/<stage>/<rule>-<wildcards>.log``,
+    ``job_cpu_seconds``) where there is one: Snakemake samples CPU every 30 s after a job's first
+    15 s, so its ``cpu_time`` misses up to 30 s at each job's end (a 45-s job can show 14 s).
+    Elsewhere (an older run's logs, a repeated benchmark) it is the benchmark file's sampled value,
+    a lower bound."""
     tables = {benchmark_job(p): pd.read_csv(p, sep="\t", na_values="-") for p in sorted(Path(root).rglob("*.tsv"))}
     tables = {job: table for job, table in tables.items() if not table.empty}
     if not tables:
@@ -56,10 +74,14 @@ def read_benchmarks(root) -> pd.DataFrame:
     jobs = (
         pd.concat(tables, names=["job", "repeat"])
         .groupby(level="job")
-        .agg(s=("s", "sum"), cpu_time=("cpu_time", "sum"), max_rss=("max_rss", "max"))
+        .agg(s=("s", "sum"), cpu_time=("cpu_time", "sum"), max_rss=("max_rss", "max"), runs=("s", "size"))
         .reset_index()
     )
     names = jobs.job.str.extract(r"^(?P<stage>[^/]+)/(?P<rule>[^-]+)-?(?P<wildcards>.*)$")
+    logs = Path(root).parent / "logs"
+    own = jobs.job.map(lambda job: job_cpu_seconds(logs / f"{job}.log"))
+    # a repeated benchmark's log holds its last run only
+    jobs["cpu_time"] = own.where(own.notna() & (jobs.runs == 1), jobs.cpu_time).astype(float)
     return pd.concat([jobs, names], axis=1)[BENCHMARK_COLUMNS]
 
 

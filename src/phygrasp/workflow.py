@@ -10,6 +10,7 @@ child run, timing. A job script is then only::
 from __future__ import annotations
 
 import logging
+import resource
 import sys
 import time
 from contextlib import contextmanager
@@ -42,10 +43,19 @@ def job(smk, stage: str):
         log.exception("%s failed", stage)
         run.end("FAILED")
         raise
-    seconds = time.perf_counter() - start
-    log.info("done %s in %.2f s", stage, seconds)
-    run.log_metrics({"wall_time_s": seconds})
+    seconds, cpu = time.perf_counter() - start, process_cpu_seconds()
+    log.info("done %s in %.2f s, %.2f CPU-s", stage, seconds, cpu)  # phygrasp.profile.JOB_CPU reads it
+    run.log_metrics({"wall_time_s": seconds, "cpu_time_s": cpu})
     run.end("FINISHED")
+
+
+def process_cpu_seconds() -> float:
+    """User + system CPU seconds of this process since it started (every thread, the interpreter's
+    start-up and imports included) and of the subprocesses it waited for. Exact, where Snakemake's
+    ``benchmark:`` samples a job's CPU every 30 s after its first 15 s and so misses up to 30 s of
+    each job's end."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def objects_input(inputs):
