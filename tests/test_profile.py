@@ -263,7 +263,7 @@ def test_the_table_and_figure(run, tmp_path):
     run_profile = profile.load_profile(*run)
     table = profile.profile_table(run_profile, "test")
     assert (
-        "Wall time 2:25 (min:s) on 2 cores, 290 core-s; the jobs used 234 CPU core-s, so 19 % of the core time was idle"
+        "Wall time 2:25 (min:s) on 2 cores, 290 core-s; the jobs used 234 CPU core-s, so 19 % of the core time went to no job"
         in table
     )
     assert "| objects | 3 | 60 | 52 | 22.2 |" in table and "| all | 7 | 230 | 234 | 100.0 |" in table

@@ -1,6 +1,7 @@
 """Where the time of a Snakemake run goes: core-seconds per rule and stage from the jobs'
 ``benchmark:`` files, each job's start and end from the invocation's Snakemake log, the critical
-path, and the share of the cores that sat idle.
+path, and the share of the core time that went to no job (idle cores, or processes that are not
+jobs: Snakemake itself, anything else on the machine).
 
     read_benchmarks(root)                       -> one row per benchmark file under root
     job_cpu_seconds(log_path)                   -> the CPU seconds a job counted itself
@@ -213,7 +214,7 @@ def profile_table(profile: RunProfile, source: str) -> str:
         f"**Time profile of the run** (the {len(jobs)} jobs that finished before it was made)",
         "",
         f"Wall time {_clock(profile.wall_s)} (min:s) on {_cores(profile)}, {profile.cores * profile.wall_s:,.0f} core-s; "
-        f"the jobs used {cpu:,.0f} CPU core-s, so {100 * profile.idle_share:.0f} % of the core time was idle "
+        f"the jobs used {cpu:,.0f} CPU core-s, so {100 * profile.idle_share:.0f} % of the core time went to no job "
         f"({100 * profile.unheld_share:.0f} % with no job on the core). Critical path: {len(profile.critical_path)} jobs, "
         f"{profile.critical_path.s.sum():,.0f} s of job time and {profile.critical_path.waited.sum():,.0f} s of waiting "
         "(for a free core; before the first job, Snakemake's start-up).",
@@ -252,7 +253,7 @@ def profile_table(profile: RunProfile, source: str) -> str:
 
 def plot_profile(profile: RunProfile, out_png) -> Path:
     """Left: every job as a bar over time, coloured by stage, the critical path outlined, and the
-    cores held by jobs below it; right: CPU core-seconds per stage beside the idle ones."""
+    cores held by jobs below it; right: CPU core-seconds per stage beside the core time that went to no job."""
     from phygrasp.evaluation.figures import pyplot, save_figure  # here: the workflow imports this module to parse
 
     plt = pyplot()
@@ -279,7 +280,7 @@ def plot_profile(profile: RunProfile, out_png) -> Path:
         ylim=(len(jobs), -1),
         yticks=[],
         title=f"{_clock(profile.wall_s)} (min:s) on {_cores(profile)}: {len(jobs)} jobs, "
-        f"{100 * profile.idle_share:.0f} % of the core time idle (critical path outlined)",
+        f"{100 * profile.idle_share:.0f} % of the core time to no job (critical path outlined)",
     )
     gantt.legend(
         handles=[plt.Rectangle((0, 0), 1, 1, color=colour[s], label=s) for s in stages], fontsize=8, loc="upper right"
@@ -294,7 +295,7 @@ def plot_profile(profile: RunProfile, out_png) -> Path:
     )
     per_stage = jobs.groupby("stage").cpu_time.sum().reindex(stages)
     idle = profile.cores * profile.wall_s - per_stage.sum()
-    bars.barh([*stages, "idle"], [*per_stage / 60, idle / 60], color=[*(colour[s] for s in stages), "lightgrey"])
+    bars.barh([*stages, "no job"], [*per_stage / 60, idle / 60], color=[*(colour[s] for s in stages), "lightgrey"])
     bars.set(xlabel="CPU core-minutes", title="where the core time goes")
     bars.invert_yaxis()
     fig.tight_layout()
