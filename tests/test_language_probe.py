@@ -2,7 +2,7 @@
 
 import numpy as np
 import pandas as pd
-from test_features_language import TEXTS, tiny_lm  # noqa: F401 (the fixture)
+from test_features_language import TEXTS, tiny_lm, tiny_lm_folder  # noqa: F401 (the fixtures)
 
 from phygrasp.features import language_probe
 

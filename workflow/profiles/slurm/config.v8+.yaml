@@ -92,7 +92,7 @@ set-resources:
     mem_mb: 4096
     runtime: 120
     cpus_per_task: 1
-  extract_language:        # SmolLM2-135M in fp32
+  extract_language:        # SmolLM2-135M in fp32; also writes the language-choice features
     mem_mb: 4096
     runtime: 120
     cpus_per_task: 1
@@ -173,10 +173,6 @@ set-resources:
   plot_scaling_curve:
     mem_mb: 4096
     runtime: 10
-    cpus_per_task: 1
-  extract_language_choice:  # as extract_language, another layer or pooling
-    mem_mb: 4096
-    runtime: 120
     cpus_per_task: 1
   train_bridge_choice:       # mem_mb and runtime computed by the rule
     cpus_per_task: 1
