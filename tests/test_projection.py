@@ -93,3 +93,12 @@ def test_paper_scale_units_are_the_papers():
     # by instance: an object holds a test instance unless all of its ~7 labelled ones miss the 5 % test share
     assert target.test_objects == pytest.approx(28_611 * (1 - (1 - 0.0515847) ** 7.0))
     assert target.cgn_objects == 20
+
+
+def test_a_variant_rule_scales_with_the_work_of_the_rule_it_repeats():
+    # the scaling curve and the language-choice comparison rerun training, prediction and the
+    # top-1 simulation on the same data: at paper scale they grow as the rules they repeat do
+    repeated = {"train_bridge": "train_bridge", "predict_grasps": "predict_grasps", "simulate_top1": "simulate_grasps"}
+    for stem, rule in repeated.items():
+        for variant in [f"{stem}_fraction", f"{stem}_choice"]:
+            assert RULE_UNITS[variant] == RULE_UNITS[rule], variant

@@ -43,10 +43,17 @@ RULE_UNITS = {
         "instances",
     ),
     **dict.fromkeys(
-        ["split_instances", "probe_features", "predict_grasps", "predict_grasps_unchecked", "predict_grasps_fraction"],
+        [
+            "split_instances",
+            "probe_features",
+            "predict_grasps",
+            "predict_grasps_unchecked",
+            "predict_grasps_fraction",
+            "predict_grasps_choice",
+        ],
         "labelled",
     ),
-    **dict.fromkeys(["train_bridge", "train_bridge_fraction"], "train_epochs"),
+    **dict.fromkeys(["train_bridge", "train_bridge_fraction", "train_bridge_choice"], "train_epochs"),
     **dict.fromkeys(
         [
             "judge_hard_set",
@@ -56,6 +63,7 @@ RULE_UNITS = {
             "simulate_grasps",
             "merge_trials",
             "simulate_top1_fraction",
+            "simulate_top1_choice",
             "score_affordance_maps",
             "make_success_tables",
         ],
