@@ -1,7 +1,7 @@
 """Where the time of a Snakemake run goes: core-seconds per rule and stage from the jobs'
 ``benchmark:`` files, each job's start and end from the invocation's Snakemake log, the critical
-path, and the share of the core time that went to no job (idle cores, or processes that are not
-jobs: Snakemake itself, anything else on the machine).
+path, and the share of the core time that went to no job's CPU (cores with no job, jobs holding
+a core without computing, and processes that are not jobs: Snakemake itself, anything else).
 
     read_benchmarks(root)                       -> one row per benchmark file under root
     job_cpu_seconds(log_path)                   -> the CPU seconds a job counted itself
@@ -178,7 +178,7 @@ def cores_held(jobs: pd.DataFrame) -> pd.Series:
 
 def load_profile(benchmark_root, snakemake_log) -> RunProfile:
     """The profile of the jobs that finished in the invocation logged in ``snakemake_log``. A
-    cluster run has no core count of its own: its idle share is taken against the most cores its
+    cluster run has no core count of its own: its shares are taken against the most cores its
     jobs held at once."""
     text = Path(snakemake_log).read_text()
     run_start = pd.Timestamp(RUN_DATE.search(text)[1])
