@@ -120,6 +120,9 @@ def test_table2_lists_every_method_and_set_with_the_paper_block(tmp_path):
     text = md.read_text()
     assert "| PhyGrasp | hard | 3 | 0.6 | 0.6 | 0.7 |" in text and "AUC-Judd" in text
     assert r"\begin{tabular}" in tex.read_text()
+    assert "Gaussian" not in text  # raw maps: no smoothing note
+    smoothed = write_affordance_table(summary, tmp_path / "smoothed", map_smoothing_rel=0.02)[1].read_text()
+    assert "sigma = 0.02 x the cloud's bounding-box diagonal" in smoothed
 
 
 def test_tracked_metrics_name_every_rate_by_table_method_and_column():

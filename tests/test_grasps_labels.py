@@ -4,7 +4,7 @@ import pytest
 from test_grasps_helpers import box_parts, hammer_parts, instance, tables, write_object
 
 from phygrasp.grasps import label_instances, render_affordance_maps, sample_clouds
-from phygrasp.grasps.affordance import affordance_map
+from phygrasp.grasps.affordance import KERNEL_RADIUS, affordance_map, smooth_map, smoothing_kernel
 from phygrasp.grasps.candidates import CODE
 from phygrasp.grasps.labels import NEGATIVE_GROUPS, _subset, cloud_arrays, negative_subset
 from phygrasp.gripper import Gripper
@@ -163,6 +163,21 @@ def test_affordance_map_gaussians():
     two = affordance_map(pts, np.array([[0.0, 0, 0], [0.0, 0, 0], [1.0, 0, 0]]), sigma=0.1)
     np.testing.assert_allclose(two[2], 0.5, rtol=1e-5)  # sums, then normalises by the max
     assert not affordance_map(pts, np.zeros((0, 3)), sigma=0.1).any()
+
+
+def test_smoothing_is_a_local_gaussian_average():
+    xyz = np.random.default_rng(0).random((400, 3))
+    kernel = smoothing_kernel(xyz, 0.05)
+    sigma = 0.05 * np.linalg.norm(np.ptp(xyz, axis=0))
+    d = np.linalg.norm(xyz[:, None] - xyz[None], axis=-1)
+    dense = np.where(d <= KERNEL_RADIUS * sigma, np.exp(-0.5 * (d / sigma) ** 2), 0.0)  # brute force
+    values = np.random.default_rng(1).random(400)
+    np.testing.assert_allclose(smooth_map(values, kernel), dense @ values / dense.sum(axis=1), rtol=1e-12)
+    assert np.allclose(smooth_map(np.full(400, 0.3), kernel), 0.3)  # an average: constants stay
+    spike = np.eye(400)[7]
+    assert (smooth_map(spike, kernel)[d[7] > KERNEL_RADIUS * sigma] == 0).all()
+    with pytest.raises(ValueError, match="positive sigma"):
+        smoothing_kernel(np.zeros((5, 3)), 0.05)
 
 
 def test_render_affordance_maps(data, tmp_path):

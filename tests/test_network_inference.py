@@ -113,3 +113,24 @@ def test_pair_check_holds_for_every_predicted_pair(trained):
 
     assert checked.num_rows > 0 and valid(checked).all()
     assert not valid(unchecked).all()  # the check changes what is picked (45-deg rule alone admits more)
+
+
+def test_predicted_map_is_the_smoothed_network_map(trained):
+    from phygrasp.grasps.affordance import smooth_map, smoothing_kernel
+
+    data, out = trained
+    gripper = Gripper(max_width=0.14)
+    _, raw = predict_pairs(out, data, "test", {"map_smoothing_rel": 0.0}, gripper, device="cpu")
+    pairs, smoothed = predict_pairs(out, data, "test", {"map_smoothing_rel": 0.05}, gripper, device="cpu")
+    index = {iid: k for k, iid in enumerate(data.instance_ids)}
+    maps = dict(zip(smoothed.column("instance_id").to_pylist(), smoothed.column("affordance").to_pylist()))
+    for iid, r in zip(raw.column("instance_id").to_pylist(), raw.column("affordance").to_pylist()):
+        kernel = smoothing_kernel(data.xyz[data.instance_object[index[iid]]], 0.05)
+        np.testing.assert_allclose(maps[iid], smooth_map(r, kernel), rtol=1e-5, atol=1e-7)
+        assert not np.allclose(maps[iid], r)
+    for row in pairs.to_pylist():  # the anchors' and partners' scores read the smoothed map
+        np.testing.assert_allclose(
+            [row["affordance_i"], row["affordance_j"]],
+            np.asarray(maps[row["instance_id"]])[[row["i"], row["j"]]],
+            rtol=1e-6,
+        )

@@ -57,6 +57,7 @@ rule score_affordance_maps:
         "../envs/core.yaml"
     params:
         methods=list(PHYGRASP),
+        map_smoothing_rel=config["inference"]["map_smoothing_rel"],
     script:
         "../scripts/score_affordance_maps.py"
 

@@ -34,7 +34,7 @@ with job(smk, "score_affordance_maps") as run:
     per_instance = pd.concat(frames, ignore_index=True)
     write_table(pa.Table.from_pandas(per_instance, preserve_index=False), smk.output.per_instance, AFFORDANCE_METRICS)
     summary = metrics.summarise(per_instance, test[test.hard].instance_id)
-    paths = write_affordance_table(summary, Path(smk.output.table[0]).parent)
+    paths = write_affordance_table(summary, Path(smk.output.table[0]).parent, smk.params.map_smoothing_rel)
     log_parent_artifacts(paths)
     metrics = {
         f"table2.{row.method}.{row.set}.{k}": getattr(row, k)

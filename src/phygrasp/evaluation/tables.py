@@ -328,8 +328,9 @@ def affordance_table(summary: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def write_affordance_table(summary: pd.DataFrame, out_dir: Path) -> list[Path]:
-    """Table II as ``out_dir``/table2.{csv,md,tex}, with the paper's values as a reference block."""
+def write_affordance_table(summary: pd.DataFrame, out_dir: Path, map_smoothing_rel: float = 0.0) -> list[Path]:
+    """Table II as ``out_dir``/table2.{csv,md,tex}, with the paper's values as a reference block;
+    ``map_smoothing_rel``: the inference's smoothing of the bridge network's maps, stated in the note."""
     paper = pd.DataFrame(
         [
             {"method": m, "set": "test", "n": None, "kld": v[0], "sim": v[1], "auc_judd": v[2], "source": "paper"}
@@ -343,4 +344,11 @@ def write_affordance_table(summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         Path(out_dir) / "table2",
         "Table II: predicted affordance maps vs the analytical ground truth",
         "affordance",
+        [
+            f"The bridge network's maps (PhyGrasp and its ablations) are averaged over the cloud with a "
+            f"Gaussian of sigma = {map_smoothing_rel:g} x the cloud's bounding-box diagonal (inference.map_smoothing_rel, "
+            f"chosen on the validation split), as the grasps are chosen from them."
+        ]
+        if map_smoothing_rel > 0
+        else [],
     )

@@ -1,6 +1,9 @@
 """Grasp-pair inference with a trained bridge network.
 
-Per instance: predict the affordance map and embeddings on the whole cloud; take anchors from the
+Per instance: predict the affordance map and embeddings on the whole cloud; average the map over
+the cloud with a Gaussian of ``map_smoothing_rel`` x the cloud's diagonal (``grasps.affordance.
+smooth_map``; the ground truth is itself a sum of Gaussians, and the raw per-point map is noisier);
+take anchors from the
 top of the map by greedy non-maximum suppression (each new anchor at least ``anchor_spacing``
 from the chosen ones, ``n_anchors`` of them); for each anchor, the partner is the pair classifier's
 best point among the admissible ones:
@@ -27,6 +30,7 @@ repeat of a chosen one; ``rank`` is that selection order (rank 0 = the best scor
 
 from __future__ import annotations
 
+import functools
 import logging
 from collections.abc import Iterator
 from pathlib import Path
@@ -36,6 +40,7 @@ import pyarrow as pa
 import torch
 
 from phygrasp.config import defaults
+from phygrasp.grasps.affordance import smooth_map, smoothing_kernel
 from phygrasp.grasps.pair_check import CloudPairCheck
 from phygrasp.gripper import Gripper
 from phygrasp.network.checkpoint import load_checkpoint
@@ -229,11 +234,16 @@ def _predict(
     cols: dict[str, list] = {k: [] for k in PREDICTIONS.names}
     maps: list[np.ndarray] = []
     empty = 0
+    kernel = functools.lru_cache(maxsize=64)(
+        lambda o: smoothing_kernel(data.xyz[o], cfg["map_smoothing_rel"])
+    )  # per object: its instances share the cloud
     for batch, aff, emb in predict_points(model, inputs, indices, cfg["batch_size"]):
         aff_np = aff.double().cpu().numpy()
         for row, k in enumerate(batch):
             o = data.instance_object[k]
             xyz, nrm = data.xyz[o].astype(np.float64), data.normals[o].astype(np.float64)
+            if cfg["map_smoothing_rel"] > 0:
+                aff_np[row] = smooth_map(aff_np[row], kernel(o))
             pairs = instance_pairs(model, aff_np[row], emb[row], xyz, nrm, cfg, gripper)
             empty += len(pairs["i"]) == 0
             i, j = pairs["i"], pairs["j"]
