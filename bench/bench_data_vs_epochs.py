@@ -39,9 +39,10 @@ def main() -> None:
     from phygrasp.network import train_bridge
     from phygrasp.network.data import DeviceInputs, load_bridge_data
     from phygrasp.network.inference import load_model, predict_points
+    from phygrasp.network.train import DEFAULTS
 
     cfg = config.load(Path(__file__).resolve().parents[1] / "config.yaml")
-    net = {k: v for k, v in cfg["network"].items() if k not in ("variants", "device", "scaling")}
+    net = {k: cfg["network"][k] for k in DEFAULTS}  # the training keys, as train_bridge takes them
     epochs = args.epochs or net["epochs"]
     r = args.results
 

@@ -346,8 +346,8 @@ def write_affordance_table(summary: pd.DataFrame, out_dir: Path, map_smoothing_r
         "affordance",
         [
             f"The bridge network's maps (PhyGrasp and its ablations) are averaged over the cloud with a "
-            f"Gaussian of sigma = {map_smoothing_rel:g} x the cloud's bounding-box diagonal (inference.map_smoothing_rel, "
-            f"chosen on the validation split), as the grasps are chosen from them."
+            f"Gaussian of sigma = {map_smoothing_rel:g} x the cloud's bounding-box diagonal (inference.map_smoothing_rel), "
+            f"as the grasps are chosen from them."
         ]
         if map_smoothing_rel > 0
         else [],
