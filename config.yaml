@@ -14,13 +14,15 @@ objects:
   source: synthetic        # synthetic (embedded generator) | partnet | meshes (objects.meshes: a folder of mesh files)
   partnet_root: null       # path to PartNet data_v0 when source is partnet
   categories: null         # null = all
-  per_category: 12        # 17 categories x 12 = 204 objects, x 12 configs = 2,448 instances
+  per_category: 12        # 17 categories x 12 = 204 objects, x 48 configs = 9,792 instances
   default_real_size: 0.2   # m, PartNet categories missing from objects.real_size (see the schema for the table)
 
 materials:
   table: null              # null = bundled 36-material table
   names: null              # null = all materials
-  configs_per_object: 12
+  # 4x the training data of 12 (issue 15): more material configurations cost labels, language and
+  # training, not decompositions or vision passes (those are per object)
+  configs_per_object: 48
   distinct_per_instance: true
   preference_fraction: 0.5
   fragility_force_base: 10.0   # max normal force of a level-L part = base**L N
@@ -60,12 +62,12 @@ language:
     backoff_s: 1.0
   split:
     by: instance           # instance (as the paper) | object
-    train: 0.65
-    val: 0.05
-    test: 0.30           # larger than the paper's 5% so the test set has >= 400 instances
+    train: 0.88
+    val: 0.04
+    test: 0.08           # larger than the paper's 5% so the test set has >= 480 instances
   hard_set:
     backend: rules         # rules | local | openai (the paper's A/B prompt)
-    fraction: 0.30         # rules: top share of the test set (paper: 370 of 10,000; >= 100 here)
+    fraction: 0.30         # rules: top share of the test set (paper: 370 of 10,000; >= 140 here)
 
 features:
   vision:
@@ -83,6 +85,11 @@ simulation:                # PyBullet trials (VGN-like protocol: close, lift 0.1
   hold_time: 0.5
   shake_time: 0.0          # > 0 adds a vertical shake after the hold
   max_slip: 0.01           # m relative to the palm
+
+network:
+  # 5,729 training instances x 14 epochs: twice the training budget of 1,059 x 40, which on this
+  # data measured test SIM 0.736 / AUC-Judd 0.871 where 7 epochs gave 0.709 / 0.843 (README)
+  epochs: 14
 
 evaluation:
   baselines: [analytical, physics_blind, contact_graspnet, vgn]

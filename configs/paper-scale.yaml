@@ -30,3 +30,6 @@ language:
     test: 0.0515847        #  10,000 / 193,856
   hard_set:
     fraction: 0.037        # 370 of the 10,000 test instances
+
+network:
+  epochs: 40               # the authors' (config.yaml sets 14 for its 5,729 training instances)
