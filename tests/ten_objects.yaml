@@ -5,6 +5,11 @@ objects:
   per_category: 1
 materials:
   configs_per_object: 4
+language:
+  split:   # the default's 8 % test share would leave ~2 test instances of 40
+    train: 0.65
+    val: 0.05
+    test: 0.30
 grasps:
   n_samples: 400
 features:

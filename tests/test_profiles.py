@@ -30,19 +30,19 @@ SLURM_KEYS = ("mem_mb", "runtime", "cpus_per_task")
 COMPUTED = ("mem_mb", "runtime")
 GPU_RULES = ("pretrain_vision", "train_bridge")
 # Peak RSS (max_rss, MiB) of the heavy rules in the benchmark files of local runs (the most of any
-# job of the rule, over the runs measured): the default config (204 objects, 2,448 instances) and the
-# ten-object CI subset. The computed mem_mb must cover them, and on ten objects ask for little.
+# job of the rule, over the runs measured): the default config (204 objects; 9,792 instances since
+# cdacfa5, 2,448 before) and the ten-object CI subset. The computed mem_mb must cover them, and on ten objects ask for little.
 MEASURED_PEAK_MB = {
     "default": {
         "pretrain_vision": 2147,
         "probe_features": 709,
         "probe_language": 1410,
-        "train_bridge": 1314,
-        "train_bridge_fraction": 1325,
-        "predict_grasps": 1092,
-        "predict_grasps_unchecked": 1038,
-        "predict_grasps_fraction": 951,
-        "train_vgn": 867,
+        "train_bridge": 1447,
+        "train_bridge_fraction": 1533,
+        "predict_grasps": 1267,
+        "predict_grasps_unchecked": 1302,
+        "predict_grasps_fraction": 1282,
+        "train_vgn": 1362,
     },
     "ten": {
         "pretrain_vision": 950,

@@ -42,17 +42,7 @@ RULE_UNITS = {
         ["sample_materials", "label_grasps", "summarise_instances", "extract_language", "plot_dataset_stats"],
         "instances",
     ),
-    **dict.fromkeys(
-        [
-            "split_instances",
-            "probe_features",
-            "predict_grasps",
-            "predict_grasps_unchecked",
-            "predict_grasps_fraction",
-            "predict_grasps_choice",
-        ],
-        "labelled",
-    ),
+    **dict.fromkeys(["split_instances", "probe_features"], "labelled"),
     **dict.fromkeys(["train_bridge", "train_bridge_fraction", "train_bridge_choice"], "train_epochs"),
     **dict.fromkeys(
         [
@@ -60,6 +50,12 @@ RULE_UNITS = {
             "rank_analytical",
             "rank_physics_blind",
             "predict_vgn",
+            # inference runs on the test set: 35 CPU-s per job on 6,510 labelled / 521 test
+            # instances against 28 on 1,630 / 489 (the runs of a000d92 and its 4x trial)
+            "predict_grasps",
+            "predict_grasps_unchecked",
+            "predict_grasps_fraction",
+            "predict_grasps_choice",
             "simulate_grasps",
             "merge_trials",
             "simulate_top1_fraction",
