@@ -31,7 +31,8 @@ COMPUTED = ("mem_mb", "runtime")
 GPU_RULES = ("pretrain_vision", "train_bridge")
 # Peak RSS (max_rss, MiB) of the heavy rules in the benchmark files of local runs (the most of any
 # job of the rule, over the runs measured): the default config (204 objects; 9,792 instances since
-# cdacfa5, 2,448 before) and the ten-object CI subset. The computed mem_mb must cover them, and on ten objects ask for little.
+# cdacfa5, 2,448 before) and the ten-object CI subset. The computed mem_mb must cover them, and on
+# ten objects ask for little.
 MEASURED_PEAK_MB = {
     "default": {
         "pretrain_vision": 2147,

@@ -50,8 +50,8 @@ RULE_UNITS = {
             "rank_analytical",
             "rank_physics_blind",
             "predict_vgn",
-            # inference runs on the test set: 35 CPU-s per job on 6,510 labelled / 521 test
-            # instances against 28 on 1,630 / 489 (the runs of a000d92 and its 4x trial)
+            # inference runs on the test set: 28.0 CPU-s per job on 6,510 labelled / 521 test
+            # instances (default run of cdacfa5) against 28.5 on 1,630 / 489 (a000d92's)
             "predict_grasps",
             "predict_grasps_unchecked",
             "predict_grasps_fraction",
