@@ -16,6 +16,7 @@ from phygrasp.language.llm import (
     bundled_model_path,
     chat_text,
     first_paragraph,
+    load_causal_lm,
 )
 from phygrasp.language.paragraph import paragraph
 from phygrasp.language.prompts import summary_messages
@@ -26,6 +27,31 @@ from phygrasp.schemas import INSTANCES, LANGUAGE
 def test_bundled_model_is_found_on_disk():
     path = bundled_model_path()
     assert path.name == BUNDLED_GGUF and path.stat().st_size > 50e6
+
+
+@pytest.mark.slow
+def test_the_kept_fp32_copy_loads_the_same_model_as_the_gguf(tmp_path, monkeypatch):
+    import numpy as np
+    import torch
+
+    from phygrasp.features.language import pooled_hidden_states
+
+    monkeypatch.setenv("PHYGRASP_CACHE_DIR", str(tmp_path))
+    texts = ["A porcelain mug with a rubber handle.", "Grasp the wooden handle, not the steel blade. It is sharp."]
+    loads = []
+    for _ in range(2):  # the first parses the GGUF and keeps a copy, the second loads the copy
+        model, tokenizer, name = load_causal_lm(None)
+        states = pooled_hidden_states(texts, model, tokenizer, [6, 30], ["mean", "last"], 2)
+        loads.append((model, tokenizer, name, states))
+    (gguf_model, gguf_tok, gguf_name, gguf_states), (copy_model, copy_tok, copy_name, copy_states) = loads
+    (copy_dir,) = (tmp_path / "llm").iterdir()
+    assert copy_model.config._name_or_path == str(copy_dir) != gguf_model.config._name_or_path
+    assert copy_name == gguf_name == BUNDLED_GGUF  # artefacts name the model, not where it was read
+    copy_weights = copy_model.state_dict()
+    assert all(torch.equal(w, copy_weights[k]) for k, w in gguf_model.state_dict().items())
+    assert copy_tok(texts)["input_ids"] == gguf_tok(texts)["input_ids"]
+    assert copy_tok.chat_template == gguf_tok.chat_template and copy_tok.padding_side == gguf_tok.padding_side
+    assert all(np.array_equal(copy_states[k], gguf_states[k]) for k in gguf_states)
 
 
 @pytest.mark.slow

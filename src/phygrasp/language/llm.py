@@ -11,6 +11,7 @@ transformers dequantises it to fp32. Nothing is downloaded: ``HF_HUB_OFFLINE=1``
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -47,6 +48,52 @@ def _resolve(model_path: str | Path | None) -> tuple[Path, str | None, str]:
     raise FileNotFoundError(f"{path}: not a .gguf file, a folder with one, or a folder with config.json")
 
 
+def _conversion_dir(gguf: Path) -> Path:
+    """Where the fp32 Hugging Face copy of a GGUF file is kept: ``$PHYGRASP_CACHE_DIR`` (default
+    ``~/.cache/phygrasp``) / llm / a digest of the file's bytes and the transformers version, so a
+    changed file or converter never reuses a stale copy."""
+    import hashlib
+
+    import transformers
+
+    h = hashlib.blake2b(transformers.__version__.encode(), digest_size=8)
+    with open(gguf, "rb") as f:
+        while chunk := f.read(1 << 24):
+            h.update(chunk)
+    root = Path(os.environ.get("PHYGRASP_CACHE_DIR") or Path.home() / ".cache" / "phygrasp")
+    return root / "llm" / f"{gguf.stem}-{h.hexdigest()}"
+
+
+def _keep_conversion(model, tokenizer, target: Path) -> None:
+    """Save a just-dequantised GGUF model as safetensors + tokenizer files at ``target``: parsing
+    and dequantising the GGUF costs ~20 CPU-s per job, loading the copy ~1 s, and the copy holds the
+    same fp32 weights and tokenizer (tests/test_language_llm.py). Written under a temporary name
+    and renamed, so concurrent jobs never read a half-written copy; a failure only costs speed."""
+    import shutil
+    import tempfile
+
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=target.parent))
+    except OSError:  # the cache is not writable
+        return
+    try:
+        # transformers refuses save_pretrained on a GGUF-loaded model (it counts as quantised),
+        # though its weights are plain fp32: save them and a config without the GGUF marker
+        from safetensors.torch import save_model
+
+        config = model.config.to_dict()
+        config.pop("quantization_config", None)
+        (tmp / "config.json").write_text(json.dumps(config, indent=1, sort_keys=True))
+        save_model(model, str(tmp / "model.safetensors"), metadata={"format": "pt"})
+        tokenizer.save_pretrained(tmp)
+        os.replace(tmp, target)
+    except OSError:  # another job won the race (its copy is equivalent), or the disk is full
+        pass
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def load_causal_lm(model_path: str | Path | None = None):
     """Load a local causal LM for inference: returns ``(model, tokenizer, model_name)``.
 
@@ -59,9 +106,14 @@ def load_causal_lm(model_path: str | Path | None = None):
     from transformers import AutoModelForCausalLM, AutoTokenizer
 
     folder, gguf_file, name = _resolve(model_path)
+    converted = _conversion_dir(folder / gguf_file) if gguf_file else None
+    if converted is not None and (converted / "config.json").is_file():
+        folder, gguf_file = converted, None
     kwargs = {"gguf_file": gguf_file} if gguf_file else {}
     tokenizer = AutoTokenizer.from_pretrained(folder, local_files_only=True, **kwargs)
     model = AutoModelForCausalLM.from_pretrained(folder, local_files_only=True, **kwargs)
+    if gguf_file:
+        _keep_conversion(model, tokenizer, converted)
     model.eval()
     tokenizer.padding_side = "left"
     if tokenizer.pad_token is None:
