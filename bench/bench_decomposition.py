@@ -1,0 +1,216 @@
+"""Benchmark the per-part convex decomposition (coacd): CPU cost vs geometric and simulated fidelity.
+
+Generates synthetic objects (phygrasp.objects, seed 0, --indices per category), reads them back as
+part meshes and decomposes every part with each candidate setting (phygrasp.simulation.
+decomposition.decompose_part, the library's path: convex parts skipped, coacd on the rest). Per
+object and candidate it prints CPU seconds (process_time of this single-threaded process), parts
+sent to coacd vs kept as their own hull, hulls, and the fidelity of the hulls:
+
+    vol    sum of hull volumes / part volume (overlaps count twice; 1.0 = exact, >1 = filled concavities)
+    out    how far the hulls stick out beyond the part surface: points sampled on every hull's surface
+           (plus its vertices) that lie outside the part, distance to the part (mean over all
+           points, 95th percentile and max, mm) and the fraction of hull area more than 1 mm out
+
+With --agreement it labels material instances analytically (phygrasp.grasps.label_instances) and
+simulates the same positives and negatives (simulate_pairs) once per candidate, tallied per label
+and reason, with the two-proportion z score of each candidate's success rate vs the first one.
+
+    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_decomposition.py [--candidates current fast] [--indices 0]
+    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_decomposition.py --agreement --candidates current fast
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import contextlib
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from phygrasp.objects import load_parts
+from phygrasp.objects.catalog import build_objects
+from phygrasp.objects.generator import CATEGORIES, generate_object, write_object
+from phygrasp.simulation.decomposition import decompose_part, is_convex, settings
+
+# decomposition config keys (the schema's) plus "extra": coacd.run_coacd keywords the library does not expose
+CANDIDATES = {
+    "current": {},
+    "thr10": {"coacd_threshold": 0.10},
+    "it8": {"coacd_mcts_iterations": 8},
+    "thr08_it8": {"coacd_threshold": 0.08, "coacd_mcts_iterations": 8},
+    "thr10_it8": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8},
+    "thr10_it5_r300": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 5, "coacd_resolution": 300},
+    "thr15_it8": {"coacd_threshold": 0.15, "coacd_mcts_iterations": 8},
+    "thr10_it3_r200": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 3, "coacd_resolution": 200},
+    "h8_thr10_it8": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "coacd_max_hulls": 8},
+    "thr10_it8_nomerge": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "extra": {"merge": False}},
+    "thr15_it8_nomerge_ppoff": {
+        "coacd_threshold": 0.15,
+        "coacd_mcts_iterations": 8,
+        "extra": {"merge": False, "preprocess_mode": "off"},
+    },
+    "thr10_it8_nomerge_ppoff": {
+        "coacd_threshold": 0.10,
+        "coacd_mcts_iterations": 8,
+        "extra": {"merge": False, "preprocess_mode": "off"},
+    },
+    "thr10_it8_ppoff": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "extra": {"preprocess_mode": "off"}},
+}
+
+
+@contextlib.contextmanager
+def coacd_extra(extra: dict):
+    """Pass extra keywords to every coacd.run_coacd call made by the library meanwhile."""
+    import coacd
+
+    original = coacd.run_coacd
+    if extra:
+        coacd.run_coacd = lambda *a, **kw: original(*a, **{**kw, **extra})
+    try:
+        yield
+    finally:
+        coacd.run_coacd = original
+
+
+def make_objects(root: Path, categories, indices, seed: int) -> list[dict]:
+    for category in categories:
+        for index in indices:
+            write_object(generate_object(category, index, seed), root / "data_v0")
+    ids = sorted(p.name for p in (root / "data_v0").iterdir())
+    return build_objects(root / "data_v0", ids, root / "objects", "meshes", {}, 1.0, "synthetic")[0]
+
+
+def bulge(mesh: trimesh.Trimesh, hulls: list[np.ndarray], per_hull: int = 400, seed: int = 0) -> np.ndarray:
+    """Distance (m) outside ``mesh`` of points on the hulls' surfaces and vertices (0 inside); area-weighted."""
+    points = []
+    for i, verts in enumerate(hulls):
+        hull = trimesh.convex.convex_hull(verts)
+        n = max(20, int(per_hull * hull.area / max(mesh.area, 1e-12) * len(hulls)))
+        points += [trimesh.sample.sample_surface(hull, min(n, 4 * per_hull), seed=seed + i)[0], hull.vertices]
+    points = np.concatenate(points)
+    dist = trimesh.proximity.ProximityQuery(mesh).on_surface(points)[1]
+    return np.where(mesh.contains(points), 0.0, dist)
+
+
+def profile(objects, root: Path, names: list[str]) -> None:
+    print(f"{'object':20s} {'candidate':18s} cpu_s coacd/convex hulls   vol  out_mean out_p95 out_max(mm) >1mm")
+    totals = collections.defaultdict(lambda: np.zeros(7))
+    for row in objects.to_pylist():
+        parts = load_parts(root / "objects", row)
+        for name in names:
+            cand = dict(CANDIDATES[name])
+            opts = settings(cand)
+            with coacd_extra(cand.pop("extra", {})):
+                start = time.process_time()
+                hulls = [decompose_part(m, opts) for m in parts]
+                cpu = time.process_time() - start
+            n_coacd = sum(not is_convex(m, opts["convex_tolerance"]) for m in parts)
+            vol = sum(trimesh.convex.convex_hull(v).volume for h in hulls for v in h) / sum(m.volume for m in parts)
+            out = np.concatenate([bulge(m, h) for m, h in zip(parts, hulls)]) * 1e3
+            stats = [cpu, n_coacd, sum(map(len, hulls)), vol, out.mean(), np.percentile(out, 95), out.max()]
+            far = float(np.mean(out > 1.0))
+            totals[name] += np.array(stats[:3] + [vol, stats[4], stats[5], far])
+            print(
+                f"{row['object_id']:20s} {name:18s} {cpu:5.2f} {n_coacd:5d}/{len(parts) - n_coacd:<6d} {stats[2]:5d} "
+                f"{vol:5.2f} {stats[4]:8.2f} {stats[5]:7.2f} {stats[6]:7.2f}  {far:5.1%}",
+                flush=True,
+            )
+    n = len(objects)
+    base = totals[names[0]][0]
+    print(f"\nper object (n={n}): candidate, cpu_s, speedup vs {names[0]}, hulls, vol, out_mean mm, out_p95 mm, >1mm")
+    for name in names:
+        t = totals[name] / n
+        print(
+            f"{name:18s} {t[0]:6.2f} {base / totals[name][0]:5.1f}x {t[2]:6.1f} {t[3]:5.2f} {t[4]:6.2f} {t[5]:6.2f} {t[6]:6.1%}"
+        )
+    for name in names:
+        print(
+            f"{name}: {settings({k: v for k, v in CANDIDATES[name].items() if k != 'extra'})} {CANDIDATES[name].get('extra', {})}"
+        )
+
+
+def agreement(objects, root: Path, names: list[str], args) -> None:
+    """Analytical positives vs negatives simulated under each candidate's hulls, per reason."""
+    import pyarrow as pa
+
+    from phygrasp.grasps import label_instances, sample_clouds
+    from phygrasp.gripper import Gripper
+    from phygrasp.materials import load_materials, sample_instance
+    from phygrasp.schemas import INSTANCES
+    from phygrasp.simulation import simulate_pairs
+
+    gripper, materials = Gripper(), load_materials()
+    rows = [
+        sample_instance(r, k, materials, args.seed, True, 0.0, args.force_base)
+        for r in objects.to_pylist()
+        for k in range(args.instances)
+    ]
+    instances = pa.Table.from_pylist(
+        [{**r, "part_preference": [1.0 / len(r["part_mass"])] * len(r["part_mass"])} for r in rows], schema=INSTANCES
+    )
+    clouds = sample_clouds(objects, root / "objects", 2048, args.seed)
+    grasps, rejects, _ = label_instances(instances, objects, root / "objects", clouds, gripper, {}, args.seed)
+    by_id, obj_rows = {r["instance_id"]: r for r in rows}, {r["object_id"]: r for r in objects.to_pylist()}
+    tally = {name: collections.defaultdict(collections.Counter) for name in names}
+    cpu = collections.Counter()
+    for g in grasps.to_pylist():
+        inst = by_id[g["instance_id"]]
+        parts = load_parts(root / "objects", obj_rows[inst["object_id"]])
+        for label in ("pos", "neg"):
+            k = min(args.pairs, len(g[f"{label}_p1"]))
+            pairs, normals = (
+                np.stack([np.asarray(g[f"{label}_{a}1"][:k]), np.asarray(g[f"{label}_{a}2"][:k])], 1) for a in "pn"
+            )
+            why = g["neg_reason"][:k] if label == "neg" else ["feasible"] * k
+            for name in names:
+                cand = dict(CANDIDATES[name])
+                with coacd_extra(cand.pop("extra", {})):
+                    start = time.process_time()
+                    results = simulate_pairs(parts, inst, pairs, gripper, cand, root / f"cache-{name}", normals)
+                    cpu[name] += time.process_time() - start
+                for reason, result in zip(why, results):
+                    tally[name][(label, reason)][result["reason"]] += 1
+    print(f"{len(grasps)} labelled instances, {len(rejects)} rejected; CPU s (decompose+simulate): {dict(cpu)}")
+    print(f"{'label':4s} {'reason':20s} {'n':>4s} " + " ".join(f"{n:>18s}" for n in names) + "   z vs first")
+    for key in sorted(tally[names[0]]):
+        n = sum(tally[names[0]][key].values())
+        rates = [tally[name][key]["success"] / n for name in names]
+        z = []
+        for r in rates[1:]:
+            p = (rates[0] + r) / 2
+            z.append((r - rates[0]) / np.sqrt(max(2 * p * (1 - p) / n, 1e-12)))
+        print(
+            f"{key[0]:4s} {key[1]:20s} {n:4d} "
+            + " ".join(f"{r:18.1%}" for r in rates)
+            + "   "
+            + " ".join(f"{v:+.2f}" for v in z)
+        )
+    for name in names:
+        print(name, {f"{a}/{b}": dict(c) for (a, b), c in sorted(tally[name].items())})
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--categories", nargs="+", default=list(CATEGORIES))
+    ap.add_argument("--indices", nargs="+", type=int, default=[0], help="objects per category (generator index)")
+    ap.add_argument("--candidates", nargs="+", default=["current", "thr10_it8"], choices=list(CANDIDATES))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--agreement", action="store_true", help="simulate analytical labels under each candidate")
+    ap.add_argument("--pairs", type=int, default=10, help="agreement: positives and negatives per instance")
+    ap.add_argument("--instances", type=int, default=2, help="agreement: material instances per object")
+    ap.add_argument("--force-base", type=float, default=10.0, help="fragility limit = base ** level (N)")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        objects = make_objects(Path(tmp), args.categories, args.indices, args.seed)
+        if args.agreement:
+            agreement(objects, Path(tmp), args.candidates, args)
+        else:
+            profile(objects, Path(tmp), args.candidates)
+
+
+if __name__ == "__main__":
+    main()
