@@ -67,7 +67,7 @@ def _conversion_dir(gguf: Path) -> Path:
 def _keep_conversion(model, tokenizer, target: Path) -> None:
     """Save a just-dequantised GGUF model as safetensors + tokenizer files at ``target``: parsing
     and dequantising the GGUF costs ~20 CPU-s per job, loading the copy ~1 s, and the copy holds the
-    same fp32 weights and tokenizer (tests/test_language_llm.py). Written under a temporary name
+    same fp32 weights and tokenizer (tests/test_language_local.py). Written under a temporary name
     and renamed, so concurrent jobs never read a half-written copy; a failure only costs speed."""
     import shutil
     import tempfile
