@@ -30,10 +30,10 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from bench_simulation import labelled_pairs, make_objects  # this folder's sibling (run as a script)
 
 from phygrasp.objects import load_parts
-from phygrasp.objects.catalog import build_objects
-from phygrasp.objects.generator import CATEGORIES, generate_object, write_object
+from phygrasp.objects.generator import CATEGORIES
 from phygrasp.simulation.decomposition import decompose_part, is_convex, settings
 
 # decomposition config keys (the schema's) plus "extra": coacd.run_coacd keywords the library does not expose
@@ -74,14 +74,6 @@ def coacd_extra(extra: dict):
         yield
     finally:
         coacd.run_coacd = original
-
-
-def make_objects(root: Path, categories, indices, seed: int) -> list[dict]:
-    for category in categories:
-        for index in indices:
-            write_object(generate_object(category, index, seed), root / "data_v0")
-    ids = sorted(p.name for p in (root / "data_v0").iterdir())
-    return build_objects(root / "data_v0", ids, root / "objects", "meshes", {}, 1.0, "synthetic")[0]
 
 
 def bulge(mesh: trimesh.Trimesh, hulls: list[np.ndarray], per_hull: int = 400, seed: int = 0) -> np.ndarray:
@@ -135,46 +127,25 @@ def profile(objects, root: Path, names: list[str]) -> None:
 
 def agreement(objects, root: Path, names: list[str], args) -> None:
     """Analytical positives vs negatives simulated under each candidate's hulls, per reason."""
-    import pyarrow as pa
-
-    from phygrasp.grasps import label_instances, sample_clouds
     from phygrasp.gripper import Gripper
-    from phygrasp.materials import load_materials, sample_instance
-    from phygrasp.schemas import INSTANCES
     from phygrasp.simulation import simulate_pairs
 
-    gripper, materials = Gripper(), load_materials()
-    rows = [
-        sample_instance(r, k, materials, args.seed, True, 0.0, args.force_base)
-        for r in objects.to_pylist()
-        for k in range(args.instances)
-    ]
-    instances = pa.Table.from_pylist(
-        [{**r, "part_preference": [1.0 / len(r["part_mass"])] * len(r["part_mass"])} for r in rows], schema=INSTANCES
+    gripper = Gripper()
+    n_labelled, n_rejected, items = labelled_pairs(
+        objects, root, args.instances, args.pairs, args.seed, args.force_base, gripper
     )
-    clouds = sample_clouds(objects, root / "objects", 2048, args.seed)
-    grasps, rejects, _ = label_instances(instances, objects, root / "objects", clouds, gripper, {}, args.seed)
-    by_id, obj_rows = {r["instance_id"]: r for r in rows}, {r["object_id"]: r for r in objects.to_pylist()}
     tally = {name: collections.defaultdict(collections.Counter) for name in names}
     cpu = collections.Counter()
-    for g in grasps.to_pylist():
-        inst = by_id[g["instance_id"]]
-        parts = load_parts(root / "objects", obj_rows[inst["object_id"]])
-        for label in ("pos", "neg"):
-            k = min(args.pairs, len(g[f"{label}_p1"]))
-            pairs, normals = (
-                np.stack([np.asarray(g[f"{label}_{a}1"][:k]), np.asarray(g[f"{label}_{a}2"][:k])], 1) for a in "pn"
-            )
-            why = g["neg_reason"][:k] if label == "neg" else ["feasible"] * k
-            for name in names:
-                cand = dict(CANDIDATES[name])
-                with coacd_extra(cand.pop("extra", {})):
-                    start = time.process_time()
-                    results = simulate_pairs(parts, inst, pairs, gripper, cand, root / f"cache-{name}", normals)
-                    cpu[name] += time.process_time() - start
-                for reason, result in zip(why, results):
-                    tally[name][(label, reason)][result["reason"]] += 1
-    print(f"{len(grasps)} labelled instances, {len(rejects)} rejected; CPU s (decompose+simulate): {dict(cpu)}")
+    for parts, inst, label, pairs, normals, why in items:
+        for name in names:
+            cand = dict(CANDIDATES[name])
+            with coacd_extra(cand.pop("extra", {})):
+                start = time.process_time()
+                results = simulate_pairs(parts, inst, pairs, gripper, cand, root / f"cache-{name}", normals)
+                cpu[name] += time.process_time() - start
+            for reason, result in zip(why, results):
+                tally[name][(label, reason)][result["reason"]] += 1
+    print(f"{n_labelled} labelled instances, {n_rejected} rejected; CPU s (decompose+simulate): {dict(cpu)}")
     print(f"{'label':4s} {'reason':20s} {'n':>4s} " + " ".join(f"{n:>18s}" for n in names) + "   z vs first")
     for key in sorted(tally[names[0]]):
         n = sum(tally[names[0]][key].values())

@@ -66,10 +66,7 @@ def main() -> None:
     wall = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for category in args.categories:
-            write_object(generate_object(category, 0, args.seed), tmp / "data_v0")
-        ids = sorted(p.name for p in (tmp / "data_v0").iterdir())
-        table, _ = build_objects(tmp / "data_v0", ids, tmp / "objects", "meshes", {}, 1.0, "synthetic")
+        table = make_objects(tmp, args.categories, [0], args.seed)
         materials = load_materials()
         rows = table.to_pylist()
 
@@ -133,51 +130,67 @@ def main() -> None:
     print(f"trials/s per core including load + cold decomposition: {n_trials / (t_sim + t_load + t_cold):.1f}")
 
 
-def agreement(args) -> None:
-    """Analytical positives vs negatives in simulation (issue 7's agreement check), per reason."""
+def make_objects(root: Path, categories, indices, seed: int):
+    """Generated objects (generator index ``indices`` per category) written and read back under
+    ``root``: the OBJECTS table, meshes under ``root / "objects"``."""
+    for category in categories:
+        for index in indices:
+            write_object(generate_object(category, index, seed), root / "data_v0")
+    ids = sorted(p.name for p in (root / "data_v0").iterdir())
+    return build_objects(root / "data_v0", ids, root / "objects", "meshes", {}, 1.0, "synthetic")[0]
+
+
+def labelled_pairs(objects, root: Path, instances: int, n_pairs: int, seed: int, force_base: float, gripper):
+    """Analytical labels of ``instances`` seeded material instances per object (uniform
+    preference): (labelled count, rejected count, [(parts, instance, label, pairs (k, 2, 3),
+    normals (k, 2, 3), reasons)]) with at most ``n_pairs`` positives ("pos", reason "feasible")
+    and negatives ("neg", their reason codes) per labelled instance."""
     import pyarrow as pa
 
     from phygrasp.grasps import label_instances, sample_clouds
+    from phygrasp.schemas import INSTANCES
 
+    materials = load_materials()
+    rows = [
+        sample_instance(r, k, materials, seed, True, 0.0, force_base)
+        for r in objects.to_pylist()
+        for k in range(instances)
+    ]
+    table = pa.Table.from_pylist(
+        [{**r, "part_preference": [1.0 / len(r["part_mass"])] * len(r["part_mass"])} for r in rows], schema=INSTANCES
+    )
+    clouds = sample_clouds(objects, root / "objects", 2048, seed)
+    grasps, rejects, _ = label_instances(table, objects, root / "objects", clouds, gripper, {}, seed)
+    by_id, obj_rows = {r["instance_id"]: r for r in rows}, {r["object_id"]: r for r in objects.to_pylist()}
+    items = []
+    for g in grasps.to_pylist():
+        inst = by_id[g["instance_id"]]
+        parts = load_parts(root / "objects", obj_rows[inst["object_id"]])
+        for label in ("pos", "neg"):
+            k = min(n_pairs, len(g[f"{label}_p1"]))
+            pairs, normals = (
+                np.stack([np.asarray(g[f"{label}_{a}1"][:k]), np.asarray(g[f"{label}_{a}2"][:k])], 1) for a in "pn"
+            )
+            why = g["neg_reason"][:k] if label == "neg" else ["feasible"] * k
+            items.append((parts, inst, label, pairs, normals, why))
+    return len(grasps), len(rejects), items
+
+
+def agreement(args) -> None:
+    """Analytical positives vs negatives in simulation (issue 7's agreement check), per reason."""
     gripper, cfg = Gripper(), options({})
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for category in args.categories:
-            write_object(generate_object(category, 0, args.seed), tmp / "data_v0")
-        ids = sorted(p.name for p in (tmp / "data_v0").iterdir())
-        objects, _ = build_objects(tmp / "data_v0", ids, tmp / "objects", "meshes", {}, 1.0, "synthetic")
-        materials = load_materials()
-        rows = [
-            sample_instance(r, k, materials, args.seed, True, 0.0, args.force_base)
-            for r in objects.to_pylist()
-            for k in range(args.instances)
-        ]
-        from phygrasp.schemas import INSTANCES
-
-        instances = pa.Table.from_pylist(
-            [{**r, "part_preference": [1.0 / len(r["part_mass"])] * len(r["part_mass"])} for r in rows],
-            schema=INSTANCES,
+        objects = make_objects(tmp, args.categories, [0], args.seed)
+        n_labelled, n_rejected, items = labelled_pairs(
+            objects, tmp, args.instances, args.pairs, args.seed, args.force_base, gripper
         )
-        clouds = sample_clouds(objects, tmp / "objects", 2048, args.seed)
-        grasps, rejects, _ = label_instances(instances, objects, tmp / "objects", clouds, gripper, {}, args.seed)
-        by_id = {r["instance_id"]: r for r in rows}
-        obj_rows = {r["object_id"]: r for r in objects.to_pylist()}
         tally = collections.defaultdict(collections.Counter)
-        for g in grasps.to_pylist():
-            inst = by_id[g["instance_id"]]
-            parts = load_parts(tmp / "objects", obj_rows[inst["object_id"]])
-            for label in ("pos", "neg"):
-                k = min(args.pairs, len(g[f"{label}_p1"]))
-                pairs, normals = (
-                    np.stack([np.asarray(g[f"{label}_{a}1"][:k]), np.asarray(g[f"{label}_{a}2"][:k])], 1) for a in "pn"
-                )
-                why = g["neg_reason"][:k] if label == "neg" else ["feasible"] * k
-                results = simulate_pairs(
-                    parts, inst, pairs, gripper, cfg, tmp / "cache", normals if args.normals else None
-                )
-                for reason, result in zip(why, results):
-                    tally[(label, reason)][result["reason"]] += 1
-        print(f"{len(grasps)} labelled instances, {len(rejects)} rejected")
+        for parts, inst, label, pairs, normals, why in items:
+            results = simulate_pairs(parts, inst, pairs, gripper, cfg, tmp / "cache", normals if args.normals else None)
+            for reason, result in zip(why, results):
+                tally[(label, reason)][result["reason"]] += 1
+        print(f"{n_labelled} labelled instances, {n_rejected} rejected")
         for (label, reason), counts in sorted(tally.items()):
             n = sum(counts.values())
             print(f"{label:8s} {reason:22s} n={n:4d} sim success {counts['success'] / n:6.1%}  {dict(counts)}")
