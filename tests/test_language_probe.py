@@ -84,14 +84,15 @@ def test_a_probe_without_test_instances_scores_nan_not_an_error():
     )
 
 
-def test_subset_keeps_split_shares_and_ignores_row_order():
+def test_subset_is_half_test_and_ignores_row_order():
     _, splits = synthetic(1000)
     ids = language_probe.probe_subset(splits, 200, seed=3)
-    assert len(ids) <= 200 and len(set(ids)) == len(ids)
+    assert len(ids) == 200 and len(set(ids)) == len(ids)
     chosen = splits.set_index("instance_id").loc[ids, "split"]
-    assert set(chosen) == {"train", "test"}
-    share = (splits.split == "test").sum() / splits.split.isin(["train", "test"]).sum()
-    assert abs((chosen == "test").mean() - share) < 0.02
+    assert (chosen == "test").sum() == (chosen == "train").sum() == 100
+    few_test = splits[(splits.split != "test") | splits.index.isin(splits.index[splits.split == "test"][:30])]
+    chosen = few_test.set_index("instance_id").loc[language_probe.probe_subset(few_test, 200, seed=3), "split"]
+    assert (chosen == "test").sum() == 30 and (chosen == "train").sum() == 170  # every test one, train fills up
     assert language_probe.probe_subset(splits.sample(frac=1.0, random_state=1), 200, seed=3) == ids
     assert language_probe.probe_subset(splits, 200, seed=4) != ids
     assert len(language_probe.probe_subset(splits, 10**6, seed=3)) == splits.split.isin(["train", "test"]).sum()

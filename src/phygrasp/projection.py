@@ -39,10 +39,11 @@ RULE_UNITS = {
         "objects",
     ),
     **dict.fromkeys(
-        ["sample_materials", "label_grasps", "summarise_instances", "extract_language", "plot_dataset_stats"],
+        ["sample_materials", "label_grasps", "summarise_instances", "plot_dataset_stats"],
         "instances",
     ),
-    **dict.fromkeys(["split_instances", "probe_features"], "labelled"),
+    # extract_language encodes the labelled instances only (the rejects' features were never read)
+    **dict.fromkeys(["split_instances", "probe_features", "extract_language"], "labelled"),
     **dict.fromkeys(["train_bridge", "train_bridge_fraction", "train_bridge_choice"], "train_epochs"),
     **dict.fromkeys(
         [

@@ -50,7 +50,9 @@ rule extract_vision:
 
 rule extract_language:
     input:
-        "results/language/shard-{shard}.parquet",
+        summaries="results/language/shard-{shard}.parquet",
+        # only labelled instances are ever read (network, probes): rejects cost no forward pass
+        labelled="results/grasps/shard-{shard}.parquet",
     output:
         # the language-choice features come from the same pass of the model
         features="results/features/language/shard-{shard}.parquet",

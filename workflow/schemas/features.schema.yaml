@@ -43,7 +43,7 @@ properties:
     description: "linear probes (probe_language) of the part the language summary names as most fragile, densest and preferred, from the features of a sweep of layers and poolings and from the pipeline's feature; results/features/language_probe.{csv,md}"
     properties:
       enabled: {type: boolean, default: true, description: include probe_language in the default targets}
-      max_instances: {type: integer, minimum: 2, default: 300, description: "train + test instances whose summaries the sweep encodes (a seeded subset, each split keeping its share; a few minutes on one core for SmolLM2, mostly the probe fits); the pipeline's feature is probed on all of them"}
+      max_instances: {type: integer, minimum: 2, default: 300, description: "train + test instances whose summaries the sweep encodes (a seeded subset, half of it test instances where there are enough; a few minutes on one core for SmolLM2, mostly the probe fits); the pipeline's feature is probed on all of them"}
       layers: {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true, default: [6, 19, 30], description: "hidden_states indices swept (0 = embeddings, at most the model's block count: SmolLM2 has 30); the configured features.language layer is always added"}
       poolings: {type: array, items: {type: string, enum: [mean, last]}, minItems: 1, uniqueItems: true, default: [mean, last], description: poolings swept (as features.language.pooling); the configured one is always added}
   language_choice:

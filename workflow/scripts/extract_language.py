@@ -1,11 +1,12 @@
 from phygrasp.features.language import feature_sets_from_path, feature_texts, parse_choice, write_language_features
-from phygrasp.schemas import LANGUAGE, read_table
+from phygrasp.schemas import GRASPS, LANGUAGE, read_table, read_tables
 from phygrasp.workflow import job
 
 smk = snakemake  # noqa: F821
 with job(smk, "extract_language") as run:
     p = smk.params.language
-    table = read_table(smk.input[0], LANGUAGE)
+    labelled = read_table(smk.input.labelled, GRASPS, ["instance_id"]).column("instance_id")
+    table = read_tables([smk.input.summaries], LANGUAGE, keep_ids=labelled)
     texts = feature_texts(table.column("summary").to_pylist(), table.column("paragraph").to_pylist())
     wanted = [(p["layer"], p["pooling"]), *(parse_choice(c) for c in smk.params.choices)]
     sets = feature_sets_from_path(texts, p["model_path"], wanted, p["batch_size"])

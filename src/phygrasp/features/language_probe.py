@@ -77,18 +77,19 @@ def language_probes(
 
 
 def probe_subset(splits: pd.DataFrame, max_instances: int, seed: int) -> list[str]:
-    """Sorted ids of at most ``max_instances`` train and test instances, each split keeping its
-    share, drawn per split by a seeded generator over the sorted ids (row order never matters)."""
+    """Sorted ids of at most ``max_instances`` train and test instances, half of them test where
+    there are enough (keeping the splits' shares would leave ~24 test instances of 300 at an 8 %
+    test share) and the rest train, drawn per split by a seeded generator over the sorted ids (row
+    order never matters)."""
     pool = splits[splits["split"].isin(PROBE_SPLITS)]
-    fraction = min(1.0, max_instances / max(len(pool), 1))
+    ids = {name: np.sort(group["instance_id"].to_numpy(str)) for name, group in pool.groupby("split")}
+    available = {name: len(ids.get(name, ())) for name in PROBE_SPLITS}
+    n_test = min(available["test"], max(max_instances // 2, max_instances - available["train"]))
+    counts = {"train": min(available["train"], max_instances - n_test), "test": n_test}
     chosen = []
-    for name, group in pool.groupby("split"):
-        ids = np.sort(group["instance_id"].to_numpy(str))
-        chosen += (
-            rng_for(seed, "language_probe", "subset", name)
-            .choice(ids, int(fraction * len(ids)), replace=False)
-            .tolist()
-        )
+    for name, n in counts.items():
+        if n:
+            chosen += rng_for(seed, "language_probe", "subset", name).choice(ids[name], n, replace=False).tolist()
     return sorted(chosen)
 
 
