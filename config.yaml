@@ -1,7 +1,7 @@
 # PhyGrasp reproduction: every knob. Validated against workflow/schemas/*.schema.yaml before any
 # job runs (unknown keys, wrong types and out-of-range values are refused, naming the key).
 seed: 0
-shards: 4          # every per-shard stage splits its work this many ways; artefacts do not depend on it
+shards: 4          # every per-shard stage splits its work this many ways; no draw depends on it (README)
 gravity: 9.81      # m/s^2, along -z
 max_mem_mb: null   # MB one cluster job can get (your nodes' memory): caps the heavy rules' computed mem_mb
 

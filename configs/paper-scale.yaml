@@ -6,9 +6,10 @@
 #   --config objects='{source: partnet, partnet_root: /path/to/data_v0}'
 # (per_category is then an upper bound; PartNet's own categories and counts decide the total).
 #
-# Per-shard sizes stay close to the default config's (306 objects / 4 shards): 256 shards of
-# ~112 objects and ~1,118 instances each, so the Slurm profile's per-rule resources hold at both
-# scales, and the DAG grows with shards (about 20 jobs per shard), not with objects.
+# 256 shards of ~112 objects and ~1,118 sampled instances each (the default config's 4 shards hold
+# 51 objects and 2,448 instances each), so the Slurm profile's fixed per-rule resources, sized for
+# both, hold at either scale, and the DAG grows with shards (about 20 jobs per shard), not with
+# objects.
 shards: 256
 
 objects:
@@ -16,10 +17,10 @@ objects:
   per_category: 1683       # ceil(28,599 / 17 categories) -> 28,611 objects
 
 materials:
-  # 28,611 x 10 = 286,110 sampled instances. On the default config 68.2% of sampled instances get
-  # labels (835 of 1,224 on shards 0 and 3; the rest are too_few_positives rejects), so
-  # ~195,000 labelled instances result, the paper's 193,856 within 1%. (7 configs would give
-  # 200,277 sampled but only ~137,000 labelled.)
+  # 28,611 x 10 = 286,110 sampled instances. On the default config 66.5% of sampled instances get
+  # labels (6,510 of 9,792; the rest are too_few_positives rejects), so ~190,000 labelled
+  # instances result, the paper's 193,856 within 2%. (7 configs would give 200,277 sampled but
+  # only ~133,000 labelled.)
   configs_per_object: 10
 
 language:

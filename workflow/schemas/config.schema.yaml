@@ -15,7 +15,7 @@ properties:
     minimum: 1
     maximum: 100000
     default: 4
-    description: number of shards for every per-shard stage; artefacts do not depend on it
+    description: number of shards for every per-shard stage; no random draw depends on it (the language features can move in their last bits, their batches change)
   gravity:
     type: number
     exclusiveMinimum: 0
