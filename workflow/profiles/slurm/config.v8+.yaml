@@ -24,11 +24,12 @@
 # lowered to it, and a rule whose modelled peak exceeds it stops the run before any job starts,
 # naming the rule and what it needs. A retry (retries: 1) asks for twice the memory and time,
 # within that limit.
-# The other rules have fixed sizes (at most 8 GB, which max_mem_mb does not lower), for <= ~1,200
-# instances (~110 objects) per shard, which holds for the default config (204 objects / 4 shards)
-# and configs/paper-scale.yaml (28,611 objects / 256 shards); peak RSS <= 1.4 GB per job on the
-# default config. Measured there (shared 2-core machine): label_grasps 77-85 s per shard of ~610
-# instances, read_objects 1-3 s, sample_clouds ~4 s; their runtimes carry a ~10x margin.
+# The other rules have fixed sizes (at most 8 GB, which max_mem_mb does not lower), for <= ~2,500
+# sampled instances and ~115 objects per shard, which holds for the default config (51 objects and
+# 2,448 instances per shard) and configs/paper-scale.yaml (~112 objects and ~1,118 instances per
+# shard); peak RSS <= 1.3 GB per job on the default config. Measured there (6b2f1cb's default run,
+# a slow shared 2-core machine): label_grasps 280-360 CPU-s per shard, extract_language 230-270,
+# read_objects and sample_clouds <= 6 s; their runtimes carry a >= 10x margin.
 executor: slurm
 jobs: 256                  # jobs queued at once
 latency-wait: 60           # s, for shared file systems
