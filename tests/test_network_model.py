@@ -33,6 +33,19 @@ def test_sizes_follow_the_inputs_and_the_paper():
         BridgeNet(20, 12, 64, "no_vision")
 
 
+@pytest.mark.parametrize("variant", ["full", "no_local"])
+def test_heads_equal_the_layers_on_the_concatenated_point_input(variant):
+    torch.manual_seed(0)
+    net = BridgeNet(20, 12, 64, variant)
+    point = net.point_features(*_inputs(m=7))
+    blocks = [point.code[:, None].expand(-1, 7, -1), *([point.local] if net.use_local else []), point.xyz]
+    concat = torch.cat(blocks, -1)
+    assert concat.shape[-1] == net.affordance_head[0].in_features
+    torch.testing.assert_close(net.affordance(point), torch.sigmoid(net.affordance_head(concat).squeeze(-1)))
+    torch.testing.assert_close(net.embed(point), net.embedding_head(concat))
+    torch.testing.assert_close(net.embed(point.at(slice(2, 5))), net.embedding_head(concat[:, 2:5]))
+
+
 @pytest.mark.parametrize("variant, ignored", [("no_local", 2), ("no_global", 1), ("full", None)])
 def test_ablated_inputs_do_not_reach_the_outputs(variant, ignored):
     torch.manual_seed(0)

@@ -15,6 +15,8 @@ standardised with training-set statistics kept as buffers, so a checkpoint is se
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import torch
 from torch import nn
 
@@ -48,6 +50,20 @@ class Standardise(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return (x - self.mean) / self.std
+
+
+class PointInputs(NamedTuple):
+    """The heads' per-point input concat(code, local, xyz), kept in its blocks: the (B, F) object
+    code (the same at every point of an object), the (B, M, W) refined local features (None
+    without the local branch) and the (B, M, 3) xyz."""
+
+    code: torch.Tensor
+    local: torch.Tensor | None
+    xyz: torch.Tensor
+
+    def at(self, points: slice) -> PointInputs:
+        """The same blocks at ``points`` of the M points."""
+        return PointInputs(self.code, None if self.local is None else self.local[:, points], self.xyz[:, points])
 
 
 class BridgeNet(nn.Module):
@@ -103,23 +119,29 @@ class BridgeNet(nn.Module):
 
     def point_features(
         self, language: torch.Tensor, global_feat: torch.Tensor, local_feat: torch.Tensor, xyz: torch.Tensor
-    ) -> torch.Tensor:
-        """(B, M, 131) per-point input of the heads at M points per object, given (B, D_l)
-        language, (B, D_g) global, (B, M, D_loc) local features and (B, M, 3) normalised xyz."""
-        code = self.code(language, global_feat)
-        parts = [code[:, None, :].expand(-1, xyz.shape[1], -1)]
-        if self.use_local:
-            parts.append(self.local_mlp(self.norm_local(local_feat.float())))
-        parts.append(xyz)
-        return torch.cat(parts, dim=-1)
+    ) -> PointInputs:
+        """The heads' input at M points per object (131 wide), given (B, D_l) language, (B, D_g)
+        global, (B, M, D_loc) local features and (B, M, 3) normalised xyz."""
+        local = self.local_mlp(self.norm_local(local_feat.float())) if self.use_local else None
+        return PointInputs(self.code(language, global_feat), local, xyz)
 
-    def affordance(self, point: torch.Tensor) -> torch.Tensor:
-        """(..., 131) point features -> (...) affordance in [0, 1]."""
-        return torch.sigmoid(self.affordance_head(point).squeeze(-1))
+    @staticmethod
+    def _head(head: nn.Sequential, point: PointInputs) -> torch.Tensor:
+        """``head`` on concat(code, local, xyz) (B, M, 131) without building it: the first
+        layer's weight is split by block, and the code's share is computed once per object
+        rather than at each of its M points (a sixth of a head's multiply-adds)."""
+        first, f = head[0], point.code.shape[-1]
+        rest = torch.cat([point.local, point.xyz], -1) if point.local is not None else point.xyz
+        hidden = (point.code @ first.weight[:, :f].T + first.bias)[:, None, :] + rest @ first.weight[:, f:].T
+        return head[1:](hidden)
 
-    def embed(self, point: torch.Tensor) -> torch.Tensor:
-        """(..., 131) point features -> (..., E) embeddings."""
-        return self.embedding_head(point)
+    def affordance(self, point: PointInputs) -> torch.Tensor:
+        """Point inputs (B, M) -> (B, M) affordance in [0, 1]."""
+        return torch.sigmoid(self._head(self.affordance_head, point).squeeze(-1))
+
+    def embed(self, point: PointInputs) -> torch.Tensor:
+        """Point inputs (B, M) -> (B, M, E) embeddings."""
+        return self._head(self.embedding_head, point)
 
     def forward(
         self, language: torch.Tensor, global_feat: torch.Tensor, local_feat: torch.Tensor, xyz: torch.Tensor
