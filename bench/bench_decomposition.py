@@ -15,15 +15,14 @@ With --agreement it labels material instances analytically (phygrasp.grasps.labe
 simulates the same positives and negatives (simulate_pairs) once per candidate, tallied per label
 and reason, with the two-proportion z score of each candidate's success rate vs the first one.
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_decomposition.py [--candidates current fast] [--indices 0]
-    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_decomposition.py --agreement --candidates current fast
+    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_decomposition.py [--candidates previous default] [--indices 0]
+    OMP_NUM_THREADS=1 .venv/bin/python bench/bench_decomposition.py --agreement --candidates previous default
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
-import contextlib
 import tempfile
 import time
 from pathlib import Path
@@ -36,44 +35,34 @@ from phygrasp.objects import load_parts
 from phygrasp.objects.generator import CATEGORIES
 from phygrasp.simulation.decomposition import decompose_part, is_convex, settings
 
-# decomposition config keys (the schema's) plus "extra": coacd.run_coacd keywords the library does not expose
+# the decomposition settings before 2026-12-21 (the schema's defaults since are the "default" candidate)
+PREVIOUS = {"coacd_threshold": 0.05, "coacd_mcts_iterations": 20, "coacd_merge": True, "coacd_preprocess_mode": "auto"}
+# decomposition config keys (the schema's); unset keys take the schema's defaults
 CANDIDATES = {
-    "current": {},
-    "thr10": {"coacd_threshold": 0.10},
-    "it8": {"coacd_mcts_iterations": 8},
-    "thr08_it8": {"coacd_threshold": 0.08, "coacd_mcts_iterations": 8},
-    "thr10_it8": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8},
-    "thr10_it5_r300": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 5, "coacd_resolution": 300},
-    "thr15_it8": {"coacd_threshold": 0.15, "coacd_mcts_iterations": 8},
-    "thr10_it3_r200": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 3, "coacd_resolution": 200},
-    "h8_thr10_it8": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "coacd_max_hulls": 8},
-    "thr10_it8_nomerge": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "extra": {"merge": False}},
+    "default": {},
+    "previous": PREVIOUS,
+    "thr10": {**PREVIOUS, "coacd_threshold": 0.10},
+    "it8": {**PREVIOUS, "coacd_mcts_iterations": 8},
+    "thr08_it8": {**PREVIOUS, "coacd_threshold": 0.08, "coacd_mcts_iterations": 8},
+    "thr10_it8": {**PREVIOUS, "coacd_threshold": 0.10, "coacd_mcts_iterations": 8},
+    "thr10_it5_r300": {**PREVIOUS, "coacd_threshold": 0.10, "coacd_mcts_iterations": 5, "coacd_resolution": 300},
+    "thr15_it8": {**PREVIOUS, "coacd_threshold": 0.15, "coacd_mcts_iterations": 8},
+    "thr10_it3_r200": {**PREVIOUS, "coacd_threshold": 0.10, "coacd_mcts_iterations": 3, "coacd_resolution": 200},
+    "h8_thr10_it8": {**PREVIOUS, "coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "coacd_max_hulls": 8},
+    "thr10_it8_nomerge": {**PREVIOUS, "coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "coacd_merge": False},
+    "thr10_it8_ppoff": {
+        **PREVIOUS,
+        "coacd_threshold": 0.10,
+        "coacd_mcts_iterations": 8,
+        "coacd_preprocess_mode": "off",
+    },
     "thr15_it8_nomerge_ppoff": {
         "coacd_threshold": 0.15,
         "coacd_mcts_iterations": 8,
-        "extra": {"merge": False, "preprocess_mode": "off"},
+        "coacd_merge": False,
+        "coacd_preprocess_mode": "off",
     },
-    "thr10_it8_nomerge_ppoff": {
-        "coacd_threshold": 0.10,
-        "coacd_mcts_iterations": 8,
-        "extra": {"merge": False, "preprocess_mode": "off"},
-    },
-    "thr10_it8_ppoff": {"coacd_threshold": 0.10, "coacd_mcts_iterations": 8, "extra": {"preprocess_mode": "off"}},
 }
-
-
-@contextlib.contextmanager
-def coacd_extra(extra: dict):
-    """Pass extra keywords to every coacd.run_coacd call made by the library meanwhile."""
-    import coacd
-
-    original = coacd.run_coacd
-    if extra:
-        coacd.run_coacd = lambda *a, **kw: original(*a, **{**kw, **extra})
-    try:
-        yield
-    finally:
-        coacd.run_coacd = original
 
 
 def bulge(mesh: trimesh.Trimesh, hulls: list[np.ndarray], per_hull: int = 400, seed: int = 0) -> np.ndarray:
@@ -94,12 +83,10 @@ def profile(objects, root: Path, names: list[str]) -> None:
     for row in objects.to_pylist():
         parts = load_parts(root / "objects", row)
         for name in names:
-            cand = dict(CANDIDATES[name])
-            opts = settings(cand)
-            with coacd_extra(cand.pop("extra", {})):
-                start = time.process_time()
-                hulls = [decompose_part(m, opts) for m in parts]
-                cpu = time.process_time() - start
+            opts = settings(CANDIDATES[name])
+            start = time.process_time()
+            hulls = [decompose_part(m, opts) for m in parts]
+            cpu = time.process_time() - start
             n_coacd = sum(not is_convex(m, opts["convex_tolerance"]) for m in parts)
             vol = sum(trimesh.convex.convex_hull(v).volume for h in hulls for v in h) / sum(m.volume for m in parts)
             out = np.concatenate([bulge(m, h) for m, h in zip(parts, hulls)]) * 1e3
@@ -120,9 +107,7 @@ def profile(objects, root: Path, names: list[str]) -> None:
             f"{name:18s} {t[0]:6.2f} {base / totals[name][0]:5.1f}x {t[2]:6.1f} {t[3]:5.2f} {t[4]:6.2f} {t[5]:6.2f} {t[6]:6.1%}"
         )
     for name in names:
-        print(
-            f"{name}: {settings({k: v for k, v in CANDIDATES[name].items() if k != 'extra'})} {CANDIDATES[name].get('extra', {})}"
-        )
+        print(f"{name}: {settings(CANDIDATES[name])}")
 
 
 def agreement(objects, root: Path, names: list[str], args) -> None:
@@ -138,11 +123,9 @@ def agreement(objects, root: Path, names: list[str], args) -> None:
     cpu = collections.Counter()
     for parts, inst, label, pairs, normals, why in items:
         for name in names:
-            cand = dict(CANDIDATES[name])
-            with coacd_extra(cand.pop("extra", {})):
-                start = time.process_time()
-                results = simulate_pairs(parts, inst, pairs, gripper, cand, root / f"cache-{name}", normals)
-                cpu[name] += time.process_time() - start
+            start = time.process_time()
+            results = simulate_pairs(parts, inst, pairs, gripper, CANDIDATES[name], root / f"cache-{name}", normals)
+            cpu[name] += time.process_time() - start
             for reason, result in zip(why, results):
                 tally[name][(label, reason)][result["reason"]] += 1
     print(f"{n_labelled} labelled instances, {n_rejected} rejected; CPU s (decompose+simulate): {dict(cpu)}")
@@ -168,7 +151,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--categories", nargs="+", default=list(CATEGORIES))
     ap.add_argument("--indices", nargs="+", type=int, default=[0], help="objects per category (generator index)")
-    ap.add_argument("--candidates", nargs="+", default=["current", "thr10_it8"], choices=list(CANDIDATES))
+    ap.add_argument("--candidates", nargs="+", default=["previous", "default"], choices=list(CANDIDATES))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--agreement", action="store_true", help="simulate analytical labels under each candidate")
     ap.add_argument("--pairs", type=int, default=10, help="agreement: positives and negatives per instance")

@@ -41,6 +41,8 @@ def test_shipped_config_and_ci_subset_are_valid():
         ({"objects": {"source": "meshes"}}, "objects.meshes.root"),
         ({"objects": {"meshes": {"units": "inch"}}}, "objects.meshes.units"),
         ({"shards": 0}, "shards"),
+        # YAML reads an unquoted off as False
+        (yaml.safe_load("simulation: {coacd_preprocess_mode: off}"), "simulation.coacd_preprocess_mode"),
     ],
 )
 def test_bad_values_are_refused_naming_the_key(bad, key):
@@ -100,12 +102,12 @@ def test_defaults_are_fresh_copies_of_the_schemas_defaults():
 
 
 def test_stage_params_split_the_simulation_keys_and_carry_gravity():
-    cfg = config.validate({"gravity": 9.0, "simulation": {"hold_time": 2.0, "coacd_threshold": 0.1}})
+    cfg = config.validate({"gravity": 9.0, "simulation": {"hold_time": 2.0, "coacd_threshold": 0.2}})
     params = config.stage_params(cfg)
     assert set(params["decomposition"]) == {k for k in cfg["simulation"] if k.startswith("coacd_")} | {
         "convex_tolerance"
     }
-    assert params["decomposition"]["coacd_threshold"] == 0.1 and "hold_time" not in params["decomposition"]
+    assert params["decomposition"]["coacd_threshold"] == 0.2 and "hold_time" not in params["decomposition"]
     assert params["simulation"]["hold_time"] == 2.0 and params["simulation"]["gravity"] == 9.0
     assert params["label"]["gravity"] == 9.0 and "n_points" not in params["label"]
     assert "max_objects" not in params["contact_graspnet"]

@@ -254,7 +254,7 @@ def test_decomposition_is_cached_per_object_and_mesh(tmp_path, monkeypatch):
     moved = parts[0].copy()
     moved.apply_translation([0.001, 0, 0])
     assert convex_parts([moved], "L", tmp_path, {})[0].parent != first[0].parent
-    assert convex_parts(parts, "L", tmp_path, {"coacd_threshold": 0.1})[0].parent != first[0].parent
+    assert convex_parts(parts, "L", tmp_path, {"coacd_threshold": 0.2})[0].parent != first[0].parent
 
 
 def test_pads_start_where_they_touch_the_labelled_contacts():

@@ -96,6 +96,8 @@ DECOMPOSITION_KEYS = (
     "coacd_mcts_iterations",
     "coacd_mcts_nodes",
     "coacd_mcts_max_depth",
+    "coacd_merge",
+    "coacd_preprocess_mode",
     "convex_tolerance",
 )
 

@@ -18,10 +18,12 @@ properties:
   max_slip: {type: number, exclusiveMinimum: 0, default: 0.01, description: m, COM displacement relative to the palm that counts as slipped}
   max_rotation_deg: {type: number, exclusiveMinimum: 0, default: 15.0, description: object rotation relative to the palm that counts as slipped}
   finger_mass: {type: number, exclusiveMinimum: 0, default: 0.05, description: kg}
-  coacd_threshold: {type: number, exclusiveMinimum: 0, default: 0.05, description: coacd concavity threshold}
+  coacd_threshold: {type: number, exclusiveMinimum: 0, default: 0.1, description: coacd concavity threshold}
   coacd_max_hulls: {type: integer, minimum: -1, default: 16, description: hulls per part, -1 unlimited}
   coacd_resolution: {type: integer, minimum: 100, default: 500, description: coacd sampling resolution of the concavity metric}
-  coacd_mcts_iterations: {type: integer, minimum: 1, default: 20, description: coacd cutting-plane search iterations}
+  coacd_mcts_iterations: {type: integer, minimum: 1, default: 8, description: coacd cutting-plane search iterations}
   coacd_mcts_nodes: {type: integer, minimum: 1, default: 10, description: coacd child nodes per expansion}
   coacd_mcts_max_depth: {type: integer, minimum: 1, default: 2, description: coacd cutting-plane search depth}
+  coacd_merge: {type: boolean, default: false, description: coacd merges neighbouring hulls after cutting (fewer hulls for more CPU)}
+  coacd_preprocess_mode: {enum: [auto, "on", "off"], default: "off", description: "coacd remeshes the part before cutting: auto = only a non-manifold one (quote on and off: YAML reads them as booleans)"}
   convex_tolerance: {type: number, minimum: 0, default: 0.01, description: a part within this volume fraction of its hull stays one hull}

@@ -30,9 +30,10 @@ from phygrasp.config import defaults, stage_params
 
 log = logging.getLogger(__name__)
 
-# the workflow's decomposition params (config.stage_params; the schema documents each). coacd's search at
-# resolution 500 / 20 iterations / 10 nodes / depth 2 decomposes ~35% faster than 1000 / 60 / 10 / 3
-# with the same hull count and a similar hull/part volume ratio (measured on mug, bottle, kettle)
+# the workflow's decomposition params (config.stage_params; the schema documents each). Threshold 0.1,
+# 8 search iterations, no merging and no remeshing cost ~1/4 of the CPU of 0.05 / 20 / merge / auto,
+# with hulls no further out of the parts and the same simulated success of the analytical labels
+# (bench/bench_decomposition.py, README "Benchmarks")
 DEFAULTS = stage_params(defaults())["decomposition"]
 
 
@@ -64,6 +65,8 @@ def decompose_part(mesh: trimesh.Trimesh, opts: dict) -> list[np.ndarray]:
             mcts_iterations=opts["coacd_mcts_iterations"],
             mcts_nodes=opts["coacd_mcts_nodes"],
             mcts_max_depth=opts["coacd_mcts_max_depth"],
+            merge=opts["coacd_merge"],
+            preprocess_mode=opts["coacd_preprocess_mode"],
             seed=0,
         )
     except Exception as exc:  # coacd raises on meshes it cannot repair; keep the part, as its hull
