@@ -32,5 +32,14 @@ language:
   hard_set:
     fraction: 0.037        # 370 of the 10,000 test instances
 
+features:
+  # the language-choice comparison and the data-scaling curve retrain the network (46 of this
+  # DAG's 190 projected core-hours with them on, bench/RESULTS.md of e8f794e); they explain the
+  # default run's small-data results, and the paper has neither. enabled: true runs them here too.
+  language_choice:
+    enabled: false
+
 network:
   epochs: 40               # the authors' (config.yaml sets 14 for its 5,729 training instances)
+  scaling:
+    enabled: false

@@ -205,10 +205,14 @@ def test_computed_memory_covers_the_default_configs_measured_peaks(dry_run):
         assert mem[rule] >= peak, f"{rule}: asks for {mem[rule]} MB, peaked at {peak} MB on the default config"
 
 
-def test_paper_scale_dry_run_asks_for_what_its_data_needs(dry_run):
+def test_paper_scale_dry_run_asks_for_what_its_data_needs(dry_run, tmp_path):
+    # with the analyses that paper-scale.yaml leaves out switched on, so that their rules are sized too
+    analyses = tmp_path / "analyses.yaml"
+    analyses.write_text("features: {language_choice: {enabled: true}}\nnetwork: {scaling: {enabled: true}}\n")
+    paper_args = ("--configfile", str(PAPER), str(analyses))
     ten, paper = (
         listed_mem_mb(dry_run("--configfile", str(CI_CONFIG))),
-        listed_mem_mb(dry_run("--configfile", str(PAPER))),
+        listed_mem_mb(dry_run(*paper_args)),
     )
     assert set(paper) >= computed_rules()
     for rule in set(ten) & computed_rules():
@@ -218,8 +222,7 @@ def test_paper_scale_dry_run_asks_for_what_its_data_needs(dry_run):
     local_features_mb = 28_611 * 2048 * 64 * 2 / 2**20
     assert paper["train_bridge"] > 2 * local_features_mb > 14_000
     runtime = {
-        rule: max(int(job["runtime"]) for job in jobs)
-        for rule, jobs in listed_resources(dry_run("--configfile", str(PAPER))).items()
+        rule: max(int(job["runtime"]) for job in jobs) for rule, jobs in listed_resources(dry_run(*paper_args)).items()
     }
     # the default run trained 249 instance-epochs per CPU-second; the paper trains 173,856 instances, 40 epochs
     assert runtime["train_bridge"] * 60 > 40 * 173_856 / 249
@@ -294,6 +297,7 @@ def test_paper_scale_dag_grows_with_shards_not_objects(dry_run, tmp_path):
     of objects (1,683 or 1 per category)."""
     big = dry_run_job_counts(dry_run("--configfile", str(PAPER)))
     assert big["label_grasps"] == big["read_objects"] == big["extract_vision"] == 256
+    assert not {"train_bridge_choice", "train_bridge_fraction"} & set(big)  # the analyses are off there
     small = dry_run_job_counts(dry_run("--configfile", str(PAPER), "--config", "shards=8"))
     one = tmp_path / "one_per_category.yaml"
     one.write_text("objects:\n  per_category: 1\n")
