@@ -33,6 +33,8 @@ from phygrasp.projection import dry_run_job_counts, project, projection_table, r
 REPO = Path(__file__).resolve().parents[1]
 BENCH = REPO / "bench"
 PAPER = REPO / "configs" / "paper-scale.yaml"
+# the analyses that retrain the network, which paper-scale.yaml leaves out
+ANALYSES_ON = {"features": {"language_choice": {"enabled": True}}, "network": {"scaling": {"enabled": True}}}
 TIME_PROFILE = REPO / "results" / "tables" / "time_profile.md"  # written by the profile_run rule
 
 
@@ -139,9 +141,10 @@ def default_run_peak(root: Path) -> tuple[float, str] | None:
     return float(top["max_rss"]), f"{top['job']} ({len(jobs)} jobs)"
 
 
-def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int]) -> str:
-    """The paper-scale DAG (``paper_jobs``: its dry run's {rule: jobs}) in core-hours, from the
-    default run whose benchmark files are under ``benchmarks`` (its tables beside them)."""
+def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int], analyses_jobs: dict[str, int]) -> str:
+    """The paper-scale DAG (``paper_jobs``: its dry run's {rule: jobs}; ``analyses_jobs``: with
+    ANALYSES_ON) in core-hours, from the default run whose benchmark files are under
+    ``benchmarks`` (its tables beside them)."""
     results = benchmarks.parent
     jobs = read_benchmarks(benchmarks) if benchmarks.is_dir() else None
     if jobs is None or jobs.empty or not (results / "splits" / "splits.parquet").is_file():
@@ -154,6 +157,9 @@ def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int]) -> str:
         f"Its training ran {here.train_epochs * len(training) / training.cpu_time.sum():.0f} instance-epochs per CPU-second "
         f"over its {len(training)} train_bridge jobs (validation, checkpoints and start-up included).\n\n"
         + projection_table(project(jobs, here, there, paper_jobs), here, there)
+        + "\nWith the language-choice comparison and the data-scaling curve switched on "
+        f"(`features.language_choice.enabled`, `network.scaling.enabled`): "
+        f"**{project(jobs, here, there, analyses_jobs).core_h_target.sum():,.1f}** core-h.\n"
     )
 
 
@@ -244,6 +250,9 @@ def main() -> None:
     m = {"fc": force_check(), "sim": simulation(), "feat": features(), "train": training(), "track": tracking()}
     with tempfile.TemporaryDirectory() as tmp:
         dry_run, dag_s = snakemake(Path(tmp) / "dag", "-n", "--configfile", str(PAPER))
+        analyses = Path(tmp) / "analyses.yaml"
+        analyses.write_text(yaml.safe_dump(ANALYSES_ON))
+        analyses_run = snakemake(Path(tmp) / "dag-analyses", "-n", "--configfile", str(PAPER), str(analyses))[0]
         ci_s = (
             snakemake(Path(tmp) / "ci", "--cores", "2", "--configfile", str(REPO / "tests" / "ten_objects.yaml"))[1]
             if args.ci
@@ -258,7 +267,7 @@ def main() -> None:
     text = "\n".join(
         [
             markdown(rows, header),
-            paper_scale_projection(args.benchmarks, dry_run_job_counts(dry_run)),
+            paper_scale_projection(args.benchmarks, dry_run_job_counts(dry_run), dry_run_job_counts(analyses_run)),
             time_profile(args.benchmarks),
         ]
     )
