@@ -35,7 +35,6 @@ BENCH = REPO / "bench"
 PAPER = REPO / "configs" / "paper-scale.yaml"
 # the analyses that retrain the network, which paper-scale.yaml leaves out
 ANALYSES_ON = {"features": {"language_choice": {"enabled": True}}, "network": {"scaling": {"enabled": True}}}
-TIME_PROFILE = REPO / "results" / "tables" / "time_profile.md"  # written by the profile_run rule
 
 
 def run(args: list[str], timeout: float = 3600) -> tuple[str, float]:
@@ -164,15 +163,17 @@ def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int], analyse
 
 
 def time_profile(benchmarks: Path) -> str:
-    """The default run's time profile: the profile_run rule's table, else one computed here from
-    ``benchmarks`` and the newest Snakemake log of the repository."""
-    if TIME_PROFILE.is_file():
-        return TIME_PROFILE.read_text()
+    """The time profile of the run whose benchmark files are under ``benchmarks`` (its results/
+    folder's parent holds its .snakemake/log): the profile_run rule's table, else one computed here."""
+    results = benchmarks.parent
+    written = results / "tables" / "time_profile.md"  # by the profile_run rule
+    if written.is_file():
+        return written.read_text()
     try:
-        profile = load_profile(benchmarks, log_to_profile(REPO))
+        profile = load_profile(benchmarks, log_to_profile(results.parent))
     except FileNotFoundError as missing:
         return f"**Time profile of the run**: no run found ({missing}).\n"
-    return profile_table(profile, f"computed by bench/run_all.py: no {TIME_PROFILE.relative_to(REPO)}")
+    return profile_table(profile, f"computed by bench/run_all.py: no {written}")
 
 
 def table(
