@@ -33,9 +33,9 @@ language:
     fraction: 0.037        # 370 of the 10,000 test instances
 
 features:
-  # the language-choice comparison and the data-scaling curve retrain the network (46 of this
-  # DAG's 190 projected core-hours with them on, bench/RESULTS.md of e8f794e); they explain the
-  # default run's small-data results, and the paper has neither. enabled: true runs them here too.
+  # the language-choice comparison and the data-scaling curve retrain the network (31 of this
+  # DAG's 133.5 projected core-hours with them on, bench/RESULTS.md gives both totals); they explain
+  # the default run's small-data results, and the paper has neither. enabled: true runs them here.
   language_choice:
     enabled: false
 

@@ -68,9 +68,8 @@ def batch_losses(
     b = torch.from_numpy(batch).to(inputs.device)
     target = inputs.affordance[b[:, None], torch.from_numpy(points[:, :k]).to(inputs.device)]
     l_g = affordance_loss(model.affordance(feats.at(slice(None, k))), target)
-    e = model.embed(feats.at(slice(k, None))).reshape(
-        len(batch), 4, q, -1
-    )  # pos first, pos second, neg first, neg second
+    # pos first, pos second, neg first, neg second
+    e = model.embed(feats.at(slice(k, None))).reshape(len(batch), 4, q, -1)
     e_i, e_j = torch.cat([e[:, 0], e[:, 2]], 1), torch.cat([e[:, 1], e[:, 3]], 1)
     label = torch.cat([torch.ones(len(batch), q), torch.zeros(len(batch), q)], 1).to(inputs.device)
     weight = torch.from_numpy(sample["pair_weight"]).to(inputs.device)
