@@ -34,8 +34,9 @@ language:
 
 features:
   # the language-choice comparison and the data-scaling curve retrain the network (31 of this
-  # DAG's 133.5 projected core-hours with them on, bench/RESULTS.md gives both totals); they explain
-  # the default run's small-data results, and the paper has neither. enabled: true runs them here.
+  # DAG's 133.5 projected core-hours with them on, projected from 1ab005d's default run; bench/
+  # RESULTS.md gives both totals of the last run); they explain the default run's small-data
+  # results, and the paper has neither. enabled: true runs them here.
   language_choice:
     enabled: false
 
