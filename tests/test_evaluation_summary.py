@@ -32,14 +32,20 @@ def test_summary_lists_sizes_and_every_table(tmp_path):
     )
     table2 = tables.write_affordance_table(per_instance, tmp_path)[0]
     out = summary.write_summary(
-        {"table1": written["table1"][0], "table3": written["table3"][0], "table2": table2},
+        {
+            "table1": written["table1"][0],
+            "table3": written["table3"][0],
+            "table2": table2,
+            "trial_outcomes": written["trial_outcomes"][0],
+        },
         {"objects": 3, "test instances": 1},
         tmp_path / "summary.md",
         "seed 0",
     )
     text = out.read_text()
     assert "seed 0" in text and "3 objects, 1 test instances" in text and "Warning" not in text
-    assert text.index("Table I:") < text.index("Table III:") < text.index("Table II:")
+    assert text.index("Table I:") < text.index("Trial outcomes") < text.index("Table III:") < text.index("Table II:")
+    assert "| PhyGrasp | 1 | 100.0 | 0.0 | 0.0 | 0.0 | 0.0 | 0.0 | 0.0 |" in text
     warned = summary.write_summary(
         {"table1": written["table1"][0]},
         {"objects": 3},

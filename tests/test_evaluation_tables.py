@@ -154,3 +154,33 @@ def test_a_method_run_on_a_subset_is_scored_on_that_subset_only(tmp_path):
     assert df.loc["Analytical (upper bound)", "general_top1_n"] == 4  # everyone else: the whole set
     assert "general n = 2, hard n = 1" in written["table1"][1].read_text()
     assert metrics["table1.contact_graspnet.general_top1"] == 50.0
+
+
+def test_trial_outcomes_share_every_code_over_the_general_set_and_a_subset(tmp_path):
+    from phygrasp.evaluation import outcomes
+
+    trials = trials_of({"a": "10", "b": "00", "c": "1", "h": "0"})
+    reasons = trials.column("reason").to_pylist()
+    reasons[1] = "collision_on_approach"  # a's rank 1; b slipped twice, h once (h not in the set)
+    trials = trials.set_column(trials.schema.get_field_index("reason"), "reason", pa.array(reasons))
+    sets = {"general": ["a", "b", "c"], "hard": ["c"]}
+    written, metrics = tables.write_tables(
+        {"phygrasp": trials, "vgn": trials},
+        sets,
+        tmp_path,
+        ["vgn", "phygrasp"],
+        ["phygrasp"],
+        evaluated_on={"vgn": ["c"]},
+    )
+    df = pd.read_csv(written["trial_outcomes"][0])
+    assert list(df.key) == ["vgn", "phygrasp"] and list(df.trials) == [1, 5]
+    phy = df.set_index("key").loc["phygrasp"]
+    assert (phy.success_pct, phy.collision_on_approach_pct, phy.slipped_pct) == pytest.approx((40.0, 20.0, 40.0))
+    assert df.filter(like="_pct").sum(axis=1).tolist() == pytest.approx([100.0, 100.0])
+    assert metrics["trial_outcomes.phygrasp.collision_on_approach"] == pytest.approx(20.0)
+    assert metrics["trial_outcomes.vgn.success"] == pytest.approx(100.0)  # c only
+    md = written["trial_outcomes"][1].read_text()
+    assert "| PhyGrasp | 5 | 40.0 | 40.0 | 0.0 | 20.0 | 0.0 | 0.0 | 0.0 |" in md
+    bad = trials.set_column(trials.schema.get_field_index("reason"), "reason", pa.array(["exploded"] * len(reasons)))
+    with pytest.raises(ValueError, match="exploded"):
+        outcomes.outcome_table({"m": bad}, ["a"], ["m"])

@@ -137,9 +137,17 @@ def test_dag_simulates_every_method_and_writes_the_tables(ci_run):
     }
     differ = [not np.array_equal(top["analytical"][i], top["physics_blind"].get(i)) for i in top["analytical"].index]
     assert np.mean(differ) >= 0.5, differ
-    for table in ("table1", "table1_check", "table2", "table3", "table4_sim"):
+    for table in ("table1", "table1_check", "trial_outcomes", "table2", "table3", "table4_sim"):
         for ext in ("csv", "md", "tex"):
             assert (ci_run / f"results/tables/{table}.{ext}").stat().st_size > 100
+    # the generated collision share is the trials' own, over the general (= whole test) set
+    outcomes = pd.read_csv(ci_run / "results/tables/trial_outcomes.csv").set_index("key")
+    phygrasp = pd.read_parquet(ci_run / "results/sim/phygrasp/trials.parquet")
+    assert outcomes.loc["phygrasp", "trials"] == len(phygrasp)
+    assert outcomes.loc["phygrasp", "collision_on_approach_pct"] == pytest.approx(
+        100 * (phygrasp.reason == "collision_on_approach").mean()
+    )
+    assert {"phygrasp_unchecked", "vgn", "contact_graspnet", "analytical"} <= set(outcomes.index)
     check = pd.read_csv(ci_run / "results/tables/table1_check.csv")
     assert list(check.key) == [
         "contact_graspnet_unchecked",

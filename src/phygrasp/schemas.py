@@ -211,7 +211,16 @@ LANGUAGE_FEATURES = _schema(
 )
 
 # --- simulation: one row per simulated grasp trial (phygrasp.simulation) ---------------------------
-# reason: success | slipped | broke | collision_on_approach | too_wide | too_narrow | sim_error
+# One outcome code per trial (SIM_TRIALS.reason); only "success" is a held grasp.
+TRIAL_REASONS = (
+    "success",  # lifted and held, never slipping nor breaking a part
+    "slipped",  # moved more than max_slip or turned more than max_rotation_deg in the palm frame
+    "broke",  # a part's peak pad push exceeded its part_max_force
+    "collision_on_approach",  # a pad overlaps the object in the pose before closing
+    "too_wide",  # width > the gripper's opening (not simulated)
+    "too_narrow",  # width < its closed width (not simulated)
+    "sim_error",  # an exception or a non-finite state
+)
 SIM_TRIALS = _schema(
     "sim_trials",
     1,

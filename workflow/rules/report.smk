@@ -18,6 +18,11 @@ rule make_success_tables:
             caption="../report/table1_check.rst",
             category="Tables",
         ),
+        report(
+            multiext("results/tables/trial_outcomes", ".csv", ".md", ".tex"),
+            caption="../report/trial_outcomes.rst",
+            category="Tables",
+        ),
     log:
         "results/logs/report/make_success_tables.log",
     benchmark:
@@ -119,7 +124,10 @@ ALL_TARGETS += rules.plot_affordance_comparison.output + rules.plot_success_rate
 
 rule summarise_results:
     input:
-        tables=expand("results/tables/{table}.csv", table=["table1", "table1_check", "table2", "table3", "table4_sim"]),
+        tables=expand(
+            "results/tables/{table}.csv",
+            table=["table1", "table1_check", "trial_outcomes", "table2", "table3", "table4_sim"],
+        ),
         models=expand("results/models/{variant}", variant=NET["variants"]),
         objects="results/objects/objects.parquet",
         instances=shard_paths("results/instances/shard-{shard}.parquet"),

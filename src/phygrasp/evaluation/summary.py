@@ -1,7 +1,7 @@
 """The results summary: dataset sizes and every table, our numbers beside the paper's, in one
 Markdown file (``results/tables/summary.md``) that the README embeds (scripts/sync_readme.py).
 
-    side_by_side(csv, kind) -> Markdown table   (kind: "success", "scenario" or "affordance")
+    side_by_side(csv, kind) -> Markdown table   (kind: "success", "scenario", "affordance" or "outcomes")
     write_summary(tables, sizes, out_path, provenance) -> Path
 """
 
@@ -45,6 +45,17 @@ def side_by_side(csv: Path, kind: str) -> str:
             p = ref.loc[name] if r["set"] == "test" and name in ref.index else None
             cells = [f"{r[k]:.4f} | {'–' if p is None else f'{p[k]:.4f}'}" for k in keys]
             lines.append(f"| {r['method']} | {r['set']} | {int(r['n'])} | " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+    if kind == "outcomes":  # no paper counterpart
+        codes = [c.removesuffix("_pct") for c in df.columns if c.endswith("_pct")]
+        lines = [
+            "| Method | Trials | " + " | ".join(f"{c} %" for c in codes) + " |",
+            "|---|" + "---:|" * (1 + len(codes)),
+        ]
+        lines += [
+            f"| {r['method']} | {int(r['trials'])} | " + " | ".join(_fmt(r[f"{c}_pct"]) for c in codes) + " |"
+            for _, r in ours.iterrows()
+        ]
         return "\n".join(lines)
     cols = [f"{s}_top{k}" for s, k in COLUMNS] if kind == "success" else [*SCENARIO_COLUMNS, "overall"]
     index = ["method"] if kind == "success" else ["method", "scenario"]
@@ -91,12 +102,16 @@ def write_summary(
     warnings: list[str] | None = None,
 ) -> Path:
     """``out_path``: the dataset ``sizes``, any ``warnings`` about the run (each a sentence), each of
-    ``tables`` (name -> csv; table1, table2, table1_check, table3, table4_sim) side by side with the
+    ``tables`` (name -> csv; table1, table2, table1_check, trial_outcomes, table3, table4_sim) side by side with the
     paper, then the pair classifiers' validation AUC per negative reason (``model_metrics``), headed
     by ``provenance`` (config, commit)."""
     titles = {
         "table1": ("Table I: simulated grasp success", "success"),
         "table1_check": ("Table I-check: learned methods without and with the cloud-only pair check", "success"),
+        "trial_outcomes": (
+            "Trial outcomes: how the simulated trials ended (% of each method's trials, every rank)",
+            "outcomes",
+        ),
         "table3": ("Table III: ablations", "success"),
         "table2": ("Table II: affordance maps vs the analytical ground truth", "affordance"),
         "table4_sim": ("Table IV-sim: the paper's real-robot scenarios, in simulation (top-5)", "scenario"),
@@ -106,7 +121,7 @@ def write_summary(
         "Dataset: " + ", ".join(f"{v:,} {k}" for k, v in sizes.items()) + ".",
         *(f"> **Warning:** {w}." for w in warnings or []),
     ]
-    for name in ("table1", "table1_check", "table3", "table2", "table4_sim"):
+    for name in ("table1", "table1_check", "trial_outcomes", "table3", "table2", "table4_sim"):
         if name in tables:
             title, kind = titles[name]
             parts.append(f"**{title}**\n\n{side_by_side(tables[name], kind)}")

@@ -17,6 +17,9 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
+from phygrasp.evaluation.outcomes import outcome_metrics, outcome_table
+from phygrasp.schemas import TRIAL_REASONS
+
 Z95 = 1.959963984540054
 COLUMNS = [("general", 1), ("general", 5), ("hard", 1), ("hard", 5)]
 NAMES = {
@@ -213,7 +216,8 @@ def write_table(
 ) -> list[Path]:
     """``out_stem``.csv (ours and paper rows, all numbers), .md and .tex (ours, then the paper's
     numbers as a separately labelled reference block; none when ``paper`` is None). ``kind``:
-    "success" (Tables I, III), "affordance" (Table II) or "scenario" (Table IV-sim)."""
+    "success" (Tables I, III), "affordance" (Table II), "scenario" (Table IV-sim) or "outcomes"
+    (``outcomes.outcome_table``)."""
     out_stem = Path(out_stem)
     out_stem.parent.mkdir(parents=True, exist_ok=True)
     note = (
@@ -229,6 +233,13 @@ def write_table(
         note = (
             "Per-point affordance map vs the analytical ground truth, mean over instances (FACTS.md §5: both "
             "maps clipped to [0, 1] and sum-normalised; SIM without min-max normalisation, as the authors)."
+        )
+    elif kind == "outcomes":
+        cols = ["method", "trials", *TRIAL_REASONS]
+        headers = ["Method", "Trials", *(f"{code} %" for code in TRIAL_REASONS)]
+        note = (
+            "Shares of all of a method's trials, every rank of its top-5; a method run on a subset of "
+            "the test objects is counted on that subset."
         )
     else:
         cols = ["method", "scenario", *SCENARIO_COLUMNS, "overall"]
@@ -272,7 +283,8 @@ def write_tables(
     """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``; methods in
     ``evaluated_on`` are scored on those instances only (``success_table``). ``check_pairs``
     (unchecked, checked) method pairs give the companion table ``table1_check``: each learned
-    method without, then with the cloud-only pair check (an empty table when none). Returns
+    method without, then with the cloud-only pair check (an empty table when none). Every one of
+    these methods' trials on the general set give ``trial_outcomes`` (``outcomes.outcome_table``). Returns
     (table name -> written paths, MLflow metrics of every table, see ``tracked_metrics``)."""
     out_dir = Path(out_dir)
     ours = {
@@ -306,6 +318,17 @@ def write_tables(
         "success",
         subset_notes(ours["table1_check"], evaluated_on),
     )
+    # every simulated method's trials, the unchecked ones too: what the pair check does to collisions
+    outcome_rows = list(dict.fromkeys([*main_methods, *ablation_methods, *check_rows]))
+    outcomes = outcome_table(trials, sets["general"], outcome_rows, evaluated_on)
+    outcomes.insert(2, "method", [NAMES.get(m, m) for m in outcomes.key])
+    written["trial_outcomes"] = write_table(
+        outcomes,
+        None,
+        out_dir / "trial_outcomes",
+        "Trial outcomes: how the simulated trials of the general test set ended (% of each method's trials)",
+        "outcomes",
+    )
     if scenario_trials is not None:
         ours["table4_sim"] = scenario_table(scenario_trials, scenario_labels, scenario_methods)
         written["table4_sim"] = write_table(
@@ -316,6 +339,7 @@ def write_tables(
             "scenario",
         )
     metrics = {k: v for name, df in ours.items() for k, v in tracked_metrics(df, name).items()}
+    metrics |= outcome_metrics(outcomes)
     return written, metrics
 
 

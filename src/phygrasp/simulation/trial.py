@@ -34,13 +34,14 @@ import trimesh
 
 from phygrasp.config import DECOMPOSITION_KEYS, defaults, stage_params
 from phygrasp.gripper import Gripper
+from phygrasp.schemas import TRIAL_REASONS
 from phygrasp.simulation.decomposition import convex_parts
 from phygrasp.simulation.gripper_sim import build_gripper, hold_lift, palm_pose, squeeze
 from phygrasp.simulation.scene import PartInertials, build_object, part_inertials
 
 log = logging.getLogger(__name__)
 
-REASONS = ("success", "slipped", "broke", "collision_on_approach", "too_wide", "too_narrow", "sim_error")
+REASONS = TRIAL_REASONS
 
 # the trial keys of the workflow's simulation params (config.stage_params, with gravity)
 DEFAULTS = {k: v for k, v in stage_params(defaults())["simulation"].items() if k not in DECOMPOSITION_KEYS}
