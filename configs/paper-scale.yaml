@@ -33,6 +33,11 @@ language:
     fraction: 0.037        # 370 of the 10,000 test instances
 
 features:
+  vision:
+    # the paper's encoders were pretrained on fixed-size datasets, not on PhyGrasp's objects: the
+    # segmenter on ShapeNetPart (12,137 training shapes), the classifier on ModelNet40 (9,843);
+    # ours pretrain on a seeded subset of that size instead of all ~25,700 training objects
+    max_pretrain_objects: 12137
   # the language-choice comparison and the data-scaling curve retrain the network (31 of this
   # DAG's 133.5 projected core-hours with them on, projected from 1ab005d's default run; bench/
   # RESULTS.md gives both totals of the last run); they explain the default run's small-data

@@ -141,6 +141,23 @@ def test_pretraining_uses_only_the_train_split(toy, tmp_path):
     assert a["seg_loss_first"] == b["seg_loss_first"]
 
 
+def test_pretraining_objects_cap_a_seeded_subset_of_the_train_split_whatever_the_row_order(toy, tmp_path):
+    from phygrasp.features.vision.pretrain import pretraining_objects
+
+    _, labels = toy
+    train = set(labels.object_id[labels.split == "train"])
+    assert set(labels.object_id.iloc[pretraining_objects(labels, None, 0)]) == train
+    assert set(labels.object_id.iloc[pretraining_objects(labels, len(train), 0)]) == train
+    picked = set(labels.object_id.iloc[pretraining_objects(labels, 3, 0)])
+    assert len(picked) == 3 and picked <= train
+    shuffled = labels.sample(frac=1.0, random_state=1).reset_index(drop=True)
+    assert set(shuffled.object_id.iloc[pretraining_objects(shuffled, 3, 0)]) == picked
+    others = [set(labels.object_id.iloc[pretraining_objects(labels, 3, seed)]) for seed in range(1, 6)]
+    assert any(o != picked for o in others)  # the seed draws the subset
+    metrics = vision.pretrain_vision(*toy, {**SMALL, "epochs": 1, "max_pretrain_objects": 3}, seed=0, out_dir=tmp_path)
+    assert metrics["n_train"] == 3
+
+
 def test_extract_vision_shapes_determinism_and_parquet(trained, toy, tmp_path):
     out, _, _ = trained
     clouds, labels = toy

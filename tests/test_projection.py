@@ -11,7 +11,17 @@ from conftest import REPO
 from phygrasp.config import validate
 from phygrasp.projection import RULE_UNITS, Units, project, projection_table, run_units, target_units
 
-RUN = Units(objects=100, instances=1000, labelled=700, train=500, test=150, test_objects=80, epochs=40, cgn_objects=20)
+RUN = Units(
+    objects=100,
+    instances=1000,
+    labelled=700,
+    train=500,
+    test=150,
+    test_objects=80,
+    epochs=40,
+    cgn_objects=20,
+    pretrain_objects=75,
+)
 
 
 def benchmark_rows(rows):
@@ -41,6 +51,7 @@ def test_work_scales_with_the_rules_unit_and_start_up_with_the_jobs():
         test_objects=500,
         epochs=20,
         cgn_objects=20,
+        pretrain_objects=150,
     )
     out = project(jobs, RUN, target, {"label_grasps": 8, "summarise_results": 1, "train_bridge": 1}).set_index("rule")
     startup = 5.0  # the cheapest job
@@ -79,6 +90,7 @@ def test_run_units_count_the_runs_tables(tmp_path):
         2,
     )
     assert units.cgn_objects == 2 and units.epochs == cfg["network"]["epochs"]
+    assert units.pretrain_objects == pytest.approx(4 * cfg["language"]["split"]["train"])  # config.yaml: no cap
 
 
 def test_paper_scale_units_are_the_papers():
@@ -93,6 +105,9 @@ def test_paper_scale_units_are_the_papers():
     # by instance: an object holds a test instance unless all of its ~7 labelled ones miss the 5 % test share
     assert target.test_objects == pytest.approx(28_611 * (1 - (1 - 0.0515847) ** 7.0))
     assert target.cgn_objects == 20
+    # the encoders pretrain on a fixed-size set, as the paper's (ShapeNetPart's training shapes)
+    assert target.pretrain_objects == 12_137 < 28_611 * 0.8968306
+    assert RULE_UNITS["pretrain_vision"] == "pretrain_objects"
 
 
 def test_a_variant_rule_scales_with_the_work_of_the_rule_it_repeats():

@@ -31,7 +31,6 @@ RULE_UNITS = {
             "read_objects",
             "merge_objects",
             "sample_clouds",
-            "pretrain_vision",
             "extract_vision",
             "build_tsdf",
             "train_vgn",
@@ -66,6 +65,7 @@ RULE_UNITS = {
         ],
         "test",
     ),
+    "pretrain_vision": "pretrain_objects",  # the training objects, up to features.vision.max_pretrain_objects
     "decompose_objects": "test_objects",  # only objects with a test instance are decomposed
     "rank_contact_graspnet": "cgn_objects",  # a seeded subset of the test objects
 }
@@ -81,6 +81,7 @@ class Units:
     test_objects: float
     epochs: int
     cgn_objects: float
+    pretrain_objects: float
 
     @property
     def train_epochs(self) -> float:
@@ -101,6 +102,13 @@ def _cgn_objects(cfg: dict, test_objects: float) -> float:
     return test_objects if cap is None else min(cap, test_objects)
 
 
+def _pretrain_objects(cfg: dict, objects: float) -> float:
+    """Objects the vision encoders pretrain on: an object-level split's training share, capped."""
+    train = objects * cfg["language"]["split"]["train"]
+    cap = cfg["features"]["vision"]["max_pretrain_objects"]
+    return train if cap is None else min(cap, train)
+
+
 def run_units(results, cfg: dict) -> Units:
     """The work of the run that wrote ``results`` (objects and instances from its shard tables,
     the rest from its splits) under its validated config ``cfg``."""
@@ -109,8 +117,9 @@ def run_units(results, cfg: dict) -> Units:
     results = Path(results)
     splits = pq.read_table(results / "splits" / "splits.parquet", columns=["object_id", "split"]).to_pandas()
     test_objects = splits.object_id[splits.split == "test"].nunique()
+    objects = _rows(sorted((results / "objects").glob("shard-*.parquet")))
     return Units(
-        objects=_rows(sorted((results / "objects").glob("shard-*.parquet"))),
+        objects=objects,
         instances=_rows(sorted((results / "instances").glob("shard-*.parquet"))),
         labelled=len(splits),
         train=int((splits.split == "train").sum()),
@@ -118,6 +127,7 @@ def run_units(results, cfg: dict) -> Units:
         test_objects=test_objects,
         epochs=cfg["network"]["epochs"],
         cgn_objects=_cgn_objects(cfg, test_objects),
+        pretrain_objects=_pretrain_objects(cfg, objects),
     )
 
 
@@ -143,6 +153,7 @@ def target_units(cfg: dict, run: Units) -> Units:
         test_objects=test_objects,
         epochs=cfg["network"]["epochs"],
         cgn_objects=_cgn_objects(cfg, test_objects),
+        pretrain_objects=_pretrain_objects(cfg, objects),
     )
 
 

@@ -15,6 +15,7 @@ properties:
       input_up_axis: {type: string, enum: [z, y], default: z, description: "the up axis the networks expect (our clouds are z-up); z = our own pretrained models; y = openpoints' official ShapeNetPart / ModelNet40 checkpoints, trained y-up: clouds and normals are rotated to y-up (the inverse of the PartNet reader's rotation) and the height channel comes from y. pretrain_vision records it; extraction from its folder uses the recorded axis"}
       points_per_pass: {type: integer, minimum: 64, default: 512, description: points per forward pass (training and extraction)}
       epochs: {type: integer, minimum: 1, default: 3, description: pretraining epochs (each model)}
+      max_pretrain_objects: {type: [integer, "null"], minimum: 1, default: null, description: "pretraining learns from at most this many training objects, a seeded subset (keyed on seed and object id); null = all of them. The paper's encoders were pretrained on fixed-size datasets (ModelNet40's 9,843 and ShapeNetPart's 12,137 training shapes), not on the grasp dataset; configs/paper-scale.yaml sets ShapeNetPart's count"}
       batch_size: {type: integer, minimum: 1, default: 16}
       lr: {type: number, exclusiveMinimum: 0, default: 0.001}
       weight_decay: {type: number, minimum: 0, default: 0.0001}

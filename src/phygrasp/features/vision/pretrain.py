@@ -29,7 +29,7 @@ from phygrasp.features.vision.models import (
     resolve_cfg,
     seg_input,
 )
-from phygrasp.rng import rng_for
+from phygrasp.rng import rng_for, stable_hash
 
 log = logging.getLogger(__name__)
 
@@ -161,6 +161,17 @@ def _category_mask(categories: list[str], vocab: list[tuple[str, str]]) -> torch
     return torch.from_numpy(np.stack([cats == c for c in categories]))[:, :, None]
 
 
+def pretraining_objects(labels: pd.DataFrame, cap: int | None, seed: int) -> np.ndarray:
+    """Sorted row indices of ``labels`` that pretraining learns from: its training split, or, when
+    that has more than ``cap`` objects, the ``cap`` of them with the smallest seeded key per
+    object id (so the subset is the same whatever the row order or shard count)."""
+    train = np.flatnonzero(labels["split"].to_numpy() == "train")
+    if cap is None or len(train) <= cap:
+        return train
+    keys = np.array([stable_hash(seed, "pretrain_objects", labels["object_id"].iat[i]) for i in train], np.uint64)
+    return np.sort(train[np.argsort(keys, kind="stable")[:cap]])
+
+
 def pretrain_vision(
     clouds: pa.Table, labels: pd.DataFrame, cfg: dict, seed: int, out_dir: Path, log_metric: Callable | None = None
 ) -> dict:
@@ -183,7 +194,7 @@ def pretrain_vision(
     cat_index = {c: i for i, c in enumerate(categories)}
     y_part = point_labels(labels, ids, part, vocab)
     y_cat = labels["category"].map(cat_index).to_numpy(np.int64)
-    train = np.flatnonzero(labels["split"].to_numpy() == "train")
+    train = pretraining_objects(labels, cfg["max_pretrain_objects"], seed)
     test = np.flatnonzero(labels["split"].to_numpy() == "test")
     metrics: dict = {
         "n_train": int(len(train)),
