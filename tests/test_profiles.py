@@ -226,6 +226,9 @@ def test_paper_scale_dry_run_asks_for_what_its_data_needs(dry_run, tmp_path):
     }
     # the default run trained 249 instance-epochs per CPU-second; the paper trains 173,856 instances, 40 epochs
     assert runtime["train_bridge"] * 60 > 40 * 173_856 / 249
+    # pretraining pays for its 12,137 capped training objects (2 s each and epoch, 3 epochs, the
+    # request's margin of 2), not for all ~25,700
+    assert 2 * 2.0 * 3 * 12_137 <= runtime["pretrain_vision"] * 60 < 2 * 2.0 * 3 * 13_000
 
 
 def test_a_node_limit_lowers_the_requests_and_stops_a_job_that_cannot_fit(dry_run):

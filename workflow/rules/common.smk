@@ -172,7 +172,8 @@ SPLIT = config["language"]["split"]  # shares of the labelled instances (about 2
 @dataclass(frozen=True)
 class JobSize:
     """Peak memory mem_mb + mem_mb_per_object x objects + mem_mb_per_instance x instances (MiB)
-    and CPU seconds cpu_s + cpu_s_per_object x objects + cpu_s_per_instance x instances."""
+    and CPU seconds cpu_s + cpu_s_per_object x min(objects, cpu_objects_max) + cpu_s_per_instance x
+    instances (cpu_objects_max: the objects a rule that caps its work still pays for)."""
 
     mem_mb: float
     mem_mb_per_object: float = 0.0
@@ -180,12 +181,17 @@ class JobSize:
     cpu_s: float = 60.0
     cpu_s_per_object: float = 0.0
     cpu_s_per_instance: float = 0.0
+    cpu_objects_max: float = math.inf
 
     def need_mb(self, objects, instances):
         return self.mem_mb + self.mem_mb_per_object * objects + self.mem_mb_per_instance * instances
 
     def cpu_seconds(self, objects, instances):
-        return self.cpu_s + self.cpu_s_per_object * objects + self.cpu_s_per_instance * instances
+        return (
+            self.cpu_s
+            + self.cpu_s_per_object * min(objects, self.cpu_objects_max)
+            + self.cpu_s_per_instance * instances
+        )
 
 
 JOB_SIZES = {
@@ -201,6 +207,8 @@ JOB_SIZES = {
         / (512 * 16),
         mem_mb_per_object=3 * CLOUD_MB,
         cpu_s_per_object=2.0 * config["features"]["vision"]["epochs"] * SPLIT["train"],
+        # it learns from at most max_pretrain_objects training objects (every cloud is still read)
+        cpu_objects_max=(FEAT["vision"]["max_pretrain_objects"] or math.inf) / SPLIT["train"],
     ),
     # 570 MiB (ten objects) + 3 copies of every object's vision features and cloud (fitted: 2.3
     # copies for 622-709 MiB on the default config's 204 objects); 12 CPU-s there
