@@ -33,8 +33,7 @@ from phygrasp.projection import dry_run_job_counts, project, projection_table, r
 REPO = Path(__file__).resolve().parents[1]
 BENCH = REPO / "bench"
 PAPER = REPO / "configs" / "paper-scale.yaml"
-# the analyses that retrain the network, which paper-scale.yaml leaves out
-ANALYSES_ON = {"features": {"language_choice": {"enabled": True}}, "network": {"scaling": {"enabled": True}}}
+ANALYSES = REPO / "configs" / "analyses.yaml"  # the analyses that retrain the network, which PAPER leaves out
 
 
 def run(args: list[str], timeout: float = 3600) -> tuple[str, float]:
@@ -142,7 +141,7 @@ def default_run_peak(root: Path) -> tuple[float, str] | None:
 
 def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int], analyses_jobs: dict[str, int]) -> str:
     """The paper-scale DAG (``paper_jobs``: its dry run's {rule: jobs}; ``analyses_jobs``: with
-    ANALYSES_ON) in core-hours, from the default run whose benchmark files are under
+    ANALYSES) in core-hours, from the default run whose benchmark files are under
     ``benchmarks`` (its tables beside them)."""
     results = benchmarks.parent
     jobs = read_benchmarks(benchmarks) if benchmarks.is_dir() else None
@@ -157,7 +156,7 @@ def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int], analyse
         f"over its {len(training)} train_bridge jobs (validation, checkpoints and start-up included).\n\n"
         + projection_table(project(jobs, here, there, paper_jobs), here, there)
         + "\nWith the language-choice comparison and the data-scaling curve switched on "
-        f"(`features.language_choice.enabled`, `network.scaling.enabled`): "
+        f"(`--configfile configs/paper-scale.yaml configs/analyses.yaml`): "
         f"**{project(jobs, here, there, analyses_jobs).core_h_target.sum():,.1f}** core-h.\n"
     )
 
@@ -251,9 +250,7 @@ def main() -> None:
     m = {"fc": force_check(), "sim": simulation(), "feat": features(), "train": training(), "track": tracking()}
     with tempfile.TemporaryDirectory() as tmp:
         dry_run, dag_s = snakemake(Path(tmp) / "dag", "-n", "--configfile", str(PAPER))
-        analyses = Path(tmp) / "analyses.yaml"
-        analyses.write_text(yaml.safe_dump(ANALYSES_ON))
-        analyses_run = snakemake(Path(tmp) / "dag-analyses", "-n", "--configfile", str(PAPER), str(analyses))[0]
+        analyses_run = snakemake(Path(tmp) / "dag-analyses", "-n", "--configfile", str(PAPER), str(ANALYSES))[0]
         ci_s = (
             snakemake(Path(tmp) / "ci", "--cores", "2", "--configfile", str(REPO / "tests" / "ten_objects.yaml"))[1]
             if args.ci

@@ -41,7 +41,7 @@ features:
   # the language-choice comparison and the data-scaling curve retrain the network (31 of this
   # DAG's 133.5 projected core-hours with them on, projected from 1ab005d's default run; bench/
   # RESULTS.md gives both totals of the last run); they explain the default run's small-data
-  # results, and the paper has neither. enabled: true runs them here.
+  # results, and the paper has neither. configs/analyses.yaml, given after this file, runs them.
   language_choice:
     enabled: false
 

@@ -205,11 +205,9 @@ def test_computed_memory_covers_the_default_configs_measured_peaks(dry_run):
         assert mem[rule] >= peak, f"{rule}: asks for {mem[rule]} MB, peaked at {peak} MB on the default config"
 
 
-def test_paper_scale_dry_run_asks_for_what_its_data_needs(dry_run, tmp_path):
+def test_paper_scale_dry_run_asks_for_what_its_data_needs(dry_run):
     # with the analyses that paper-scale.yaml leaves out switched on, so that their rules are sized too
-    analyses = tmp_path / "analyses.yaml"
-    analyses.write_text("features: {language_choice: {enabled: true}}\nnetwork: {scaling: {enabled: true}}\n")
-    paper_args = ("--configfile", str(PAPER), str(analyses))
+    paper_args = ("--configfile", str(PAPER), str(REPO / "configs" / "analyses.yaml"))
     ten, paper = (
         listed_mem_mb(dry_run("--configfile", str(CI_CONFIG))),
         listed_mem_mb(dry_run(*paper_args)),
