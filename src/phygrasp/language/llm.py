@@ -18,6 +18,7 @@ from pathlib import Path
 
 from phygrasp.language.reply import Reply
 from phygrasp.language.settings import DEFAULTS
+from phygrasp.staging import staged_folder
 
 BUNDLED_GGUF = "SmolLM2-135M-Instruct.Q4_1.gguf"
 _LOCAL = DEFAULTS["local"]
@@ -67,31 +68,22 @@ def _conversion_dir(gguf: Path) -> Path:
 def _keep_conversion(model, tokenizer, target: Path) -> None:
     """Save a just-dequantised GGUF model as safetensors + tokenizer files at ``target``: parsing
     and dequantising the GGUF costs ~20 CPU-s per job, loading the copy ~1 s, and the copy holds the
-    same fp32 weights and tokenizer (tests/test_language_local.py). Written under a temporary name
-    and renamed, so concurrent jobs never read a half-written copy; a failure only costs speed."""
-    import shutil
-    import tempfile
+    same fp32 weights and tokenizer (tests/test_language_local.py). Staged and renamed into place
+    (``staging.staged_folder``), so concurrent jobs never read a half-written copy; a failure
+    only costs speed."""
+    from safetensors.torch import save_model
 
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=target.parent))
-    except OSError:  # the cache is not writable
-        return
-    try:
-        # transformers refuses save_pretrained on a GGUF-loaded model (it counts as quantised),
-        # though its weights are plain fp32: save them and a config without the GGUF marker
-        from safetensors.torch import save_model
-
-        config = model.config.to_dict()
-        config.pop("quantization_config", None)
-        (tmp / "config.json").write_text(json.dumps(config, indent=1, sort_keys=True))
-        save_model(model, str(tmp / "model.safetensors"), metadata={"format": "pt"})
-        tokenizer.save_pretrained(tmp)
-        os.replace(tmp, target)
-    except OSError:  # another job won the race (its copy is equivalent), or the disk is full
+        with staged_folder(target) as tmp:
+            # transformers refuses save_pretrained on a GGUF-loaded model (it counts as quantised),
+            # though its weights are plain fp32: save them and a config without the GGUF marker
+            config = model.config.to_dict()
+            config.pop("quantization_config", None)
+            (tmp / "config.json").write_text(json.dumps(config, indent=1, sort_keys=True))
+            save_model(model, str(tmp / "model.safetensors"), metadata={"format": "pt"})
+            tokenizer.save_pretrained(tmp)
+    except OSError:  # the cache is not writable, another job won the race (its copy is equivalent), or the disk is full
         pass
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def load_causal_lm(model_path: str | Path | None = None):

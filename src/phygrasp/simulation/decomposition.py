@@ -17,16 +17,14 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 import re
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from phygrasp.config import defaults, stage_params
+from phygrasp.staging import staged_folder
 
 log = logging.getLogger(__name__)
 
@@ -102,7 +100,7 @@ def cache_key(object_id: str, parts: list[trimesh.Trimesh], opts: dict) -> str:
 def convex_parts(parts: list[trimesh.Trimesh], object_id: str, cache_dir, cfg: dict) -> list[Path]:
     """Per-part OBJ files of convex hulls for ``parts``, decomposing only on a cache miss.
 
-    The folder is written under a temporary name and renamed into place, so concurrent jobs on
+    The folder is staged and renamed into place (``staging.staged_folder``), so concurrent jobs on
     the same object never see a half-written decomposition.
     """
     opts = settings(cfg)
@@ -110,18 +108,13 @@ def convex_parts(parts: list[trimesh.Trimesh], object_id: str, cache_dir, cfg: d
     files = [folder / f"part-{i:03d}.obj" for i in range(len(parts))]
     if all(f.exists() for f in files):
         return files
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}-", dir=folder.parent))
     try:
-        for i, mesh in enumerate(parts):
-            (tmp / files[i].name).write_text(obj_text(decompose_part(mesh, opts)))
-        try:
-            os.replace(tmp, folder)
-        except OSError:  # another job won the race; its files are equivalent
-            if not all(f.exists() for f in files):
-                raise
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        with staged_folder(folder) as tmp:
+            for i, mesh in enumerate(parts):
+                (tmp / files[i].name).write_text(obj_text(decompose_part(mesh, opts)))
+    except OSError:  # another job won the race (its files are equivalent), unless none are there
+        if not all(f.exists() for f in files):
+            raise
     return files
 
 
