@@ -283,8 +283,8 @@ def write_tables(
     """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``; methods in
     ``evaluated_on`` are scored on those instances only (``success_table``). ``check_pairs``
     (unchecked, checked) method pairs give the companion table ``table1_check``: each learned
-    method without, then with the cloud-only pair check (an empty table when none). Every one of
-    these methods' trials on the general set give ``trial_outcomes`` (``outcomes.outcome_table``). Returns
+    method without, then with the cloud-only pair check (an empty table when none). The trials of
+    all these methods on the general set make ``trial_outcomes`` (``outcomes.outcome_table``). Returns
     (table name -> written paths, MLflow metrics of every table, see ``tracked_metrics``)."""
     out_dir = Path(out_dir)
     ours = {
