@@ -7,7 +7,7 @@ import pandas as pd
 import pyarrow as pa
 import pytest
 
-from phygrasp.evaluation import tables
+from phygrasp.evaluation import paper, tables
 from phygrasp.schemas import SIM_TRIALS
 
 
@@ -61,7 +61,7 @@ def test_table_layout_has_every_method_and_four_columns(tmp_path):
     ours = tables.success_table(trials, sets, list(trials))
     assert ours["method"].tolist() == [tables.NAMES[m] for m in trials]
     assert "Contact-GraspNet (ACRONYM weights)" in ours["method"].tolist()
-    for subset, k in tables.COLUMNS:
+    for subset, k in paper.COLUMNS:
         assert f"{subset}_top{k}" in ours and f"{subset}_top{k}_lo" in ours
     row = ours.set_index("method").loc["Analytical (upper bound)"]
     assert (row["general_top1_rate"], row["general_top5_rate"], row["hard_top1_rate"], row["hard_top5_rate"]) == (
@@ -71,9 +71,7 @@ def test_table_layout_has_every_method_and_four_columns(tmp_path):
         50.0,
     )
     assert ours.set_index("method").loc["PhyGrasp", "hard_top5_rate"] == 50.0
-    paths = tables.write_table(
-        ours, tables.paper_table(tables.PAPER_TABLE_I), tmp_path / "table1", "Table I", "success"
-    )
+    paths = tables.write_table(ours, paper.paper_table(paper.PAPER_TABLE_I), tmp_path / "table1", "Table I", "success")
     assert [p.suffix for p in paths] == [".csv", ".md", ".tex"]
     csv = pd.read_csv(paths[0])
     assert csv.groupby("source").size().to_dict() == {"ours": 4, "paper": 4}
@@ -97,7 +95,7 @@ def test_scenario_table_per_object_condition_and_overall(tmp_path):
     ch = t.set_index("scenario").loc["challenging"]
     assert (ch["banana_rate"], ch["hammer_rate"], ch["bottle_rate"], ch["overall_n"]) == (0.0, 0.0, 100.0, 15)
     assert ch["overall_rate"] == pytest.approx(100 / 3)
-    paths = tables.write_table(t, tables.paper_scenario_table(), tmp_path / "t4", "Table IV-sim", "scenario")
+    paths = tables.write_table(t, paper.paper_scenario_table(), tmp_path / "t4", "Table IV-sim", "scenario")
     assert "| Method | Scenario | Banana | Hammer | Bottle | Overall |" in paths[1].read_text()
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from phygrasp.evaluation.tables import COLUMNS, PAPER_ROW
+from phygrasp.evaluation.paper import COLUMNS, PAPER_ROW
 from phygrasp.grasps.figures import draw_cloud
 from phygrasp.grasps.labels import cloud_arrays
 from phygrasp.rng import rng_for

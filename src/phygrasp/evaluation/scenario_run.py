@@ -27,7 +27,7 @@ import numpy as np
 import pyarrow as pa
 
 from phygrasp.baselines import analytical, contact_graspnet
-from phygrasp.evaluation import methods, scenarios, tables
+from phygrasp.evaluation import methods, paper, scenarios, tables
 from phygrasp.gripper import Gripper
 from phygrasp.network.checkpoint import TrainedModels
 from phygrasp.schemas import PREDICTIONS
@@ -160,7 +160,7 @@ def run_scenarios(
     ours = tables.scenario_table(trials, labels, list(METHODS), params["top_k"])
     written = tables.write_table(
         ours,
-        tables.paper_scenario_table(),
+        paper.paper_scenario_table(),
         table_stem,
         f"Table IV-sim: the paper's real-world scenarios in simulation (top-{params['top_k']}, "
         f"{n_variants} variants per object)",

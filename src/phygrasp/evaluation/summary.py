@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from phygrasp.evaluation.tables import COLUMNS, PAPER_ROW, SCENARIO_COLUMNS
+from phygrasp.evaluation.paper import COLUMNS, PAPER_ROW, SCENARIO_COLUMNS
 
 HEADERS = {
     "general_top1": "General top-1",

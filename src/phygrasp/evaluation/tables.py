@@ -5,8 +5,8 @@ trials of rank 0..4 succeeded. An instance of the set with no trial for a method
 no pair) counts as a failure, so every method is judged on the same instances. Rates are in %,
 each with its Wilson score interval (z = 1.96), because the test sets here are small.
 
-The paper's own numbers (Tables I, III, IV of the paper) are typed reference values, written as a
-separately labelled block (``source`` = "paper") and never mixed into ours.
+The paper's own numbers (``paper``: Tables I to IV of the paper) are typed reference values, written
+as a separately labelled block (``source`` = "paper") and never mixed into ours.
 """
 
 from __future__ import annotations
@@ -18,10 +18,18 @@ import pandas as pd
 import pyarrow as pa
 
 from phygrasp.evaluation.outcomes import outcome_metrics, outcome_table
+from phygrasp.evaluation.paper import (
+    COLUMNS,
+    PAPER_TABLE_I,
+    PAPER_TABLE_II,
+    PAPER_TABLE_III,
+    SCENARIO_COLUMNS,
+    paper_scenario_table,
+    paper_table,
+)
 from phygrasp.schemas import TRIAL_REASONS
 
 Z95 = 1.959963984540054
-COLUMNS = [("general", 1), ("general", 5), ("hard", 1), ("hard", 5)]
 NAMES = {
     "analytical": "Analytical (upper bound)",
     "physics_blind": "Physics-blind analytical",
@@ -37,35 +45,6 @@ UNCHECKED_SUFFIX = "_unchecked"  # a learned method simulated without the cloud-
 TABLE_I_ROWS = ["analytical", "physics_blind", "contact_graspnet", "vgn", "phygrasp"]
 TABLE_III_ROWS = ["phygrasp_no_local", "phygrasp_no_global", "phygrasp_no_language", "phygrasp"]
 NAMES |= {m + UNCHECKED_SUFFIX: f"{NAMES[m]}, no pair check" for m in ("contact_graspnet", "vgn", "phygrasp")}
-# our method (display name) -> the paper's row it stands beside (our stand-ins included)
-PAPER_ROW = {
-    "Analytical (upper bound)": "Analytical",
-    "Contact-GraspNet (ACRONYM weights)": "GraspNet",
-    "VGN (retrained on our data)": "VGN",
-}
-# paper Table I / III: general top-1, top-5, hard top-1, top-5 (%)
-PAPER_TABLE_I = {
-    "Analytical": (78.0, 92.1, 70.0, 87.6),
-    "GraspNet": (56.4, 83.2, 50.5, 77.6),
-    "VGN": (34.1, 45.9, 33.6, 43.5),
-    "PhyGrasp": (61.5, 86.0, 59.7, 79.2),
-}
-PAPER_TABLE_III = {
-    "w/o Local": (46.4, 81.3, 44.6, 76.5),
-    "w/o Global": (60.2, 86.3, 53.5, 79.4),
-    "w/o Language": (61.0, 86.7, 55.1, 77.8),
-    "PhyGrasp": (61.5, 86.0, 59.7, 79.2),
-}
-# paper Table IV (real robot, top-5 success over 5 trials): (banana, hammer, bottle, overall)
-PAPER_TABLE_IV = {
-    ("GraspNet", "normal"): (0.2, 0.2, 1.0, 0.5),
-    ("GraspNet", "challenging"): (0.0, 0.2, 0.0, 0.2),
-    ("PhyGrasp", "normal"): (0.4, 0.6, 1.0, 0.7),
-    ("PhyGrasp", "challenging"): (0.6, 0.6, 1.0, 0.7),
-}
-SCENARIO_COLUMNS = ("banana", "hammer", "bottle")
-# paper Table II: affordance map vs ground truth (KLD lower is better; SIM, AUC-Judd higher)
-PAPER_TABLE_II = {"VGN": (5.2622, 0.4452, 0.5026), "PhyGrasp": (0.3783, 0.7306, 0.8545)}
 AFFORDANCE_NAMES = {**NAMES, "physics_blind": "Physics-blind analytical map"}
 
 
@@ -143,18 +122,6 @@ def tracked_metrics(ours: pd.DataFrame, table: str) -> dict[str, float]:
     return out
 
 
-def paper_table(values: dict[str, tuple]) -> pd.DataFrame:
-    """The paper's reported numbers in the same layout (source "paper")."""
-    rows = []
-    for name, vals in values.items():
-        row = {"source": "paper", "method": name}
-        for (subset, k), v in zip(COLUMNS, vals):
-            row[f"{subset}_top{k}_rate"] = v
-            row[f"{subset}_top{k}"] = f"{v:.1f}"
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
 def scenario_table(
     trials: dict[str, pa.Table], labels: dict[str, tuple[str, str]], methods: list[str], top_k: int = 5
 ) -> pd.DataFrame:
@@ -170,18 +137,6 @@ def scenario_table(
                 row.update({f"{col}_{f}": r[f] for f in ("rate", "lo", "hi", "k", "n")})
                 row[col] = _cell(r)
             rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def paper_scenario_table() -> pd.DataFrame:
-    """The paper's real-robot Table IV (success fractions as %), source "paper"."""
-    rows = []
-    for (name, condition), vals in PAPER_TABLE_IV.items():
-        row = {"source": "paper", "method": name, "scenario": condition}
-        for col, v in zip((*SCENARIO_COLUMNS, "overall"), vals):
-            row[f"{col}_rate"] = 100.0 * v
-            row[col] = f"{100.0 * v:.0f}"
-        rows.append(row)
     return pd.DataFrame(rows)
 
 
