@@ -16,10 +16,8 @@ features:
   vision:
     epochs: 1
     points_per_pass: 256
-  language_choice: {enabled: false}   # retrains the full model per choice: default run only
 network:
   epochs: 2
-  scaling: {enabled: false}   # the data-scaling curve retrains 6 models: default run only
 evaluation:
   contact_graspnet:
     max_objects: 1

@@ -184,6 +184,17 @@ def test_forcerun_one_stage_reruns_it_and_its_dependents_only(ci_run):
     assert not rules & {"generate_objects", "read_objects", "merge_objects", "sample_clouds"}
 
 
+def test_the_analyses_switched_on_over_a_finished_run_add_their_jobs_only(ci_run):
+    rules = planned_rules(snakemake(ci_run, "-n", extra_config=[REPO / "configs" / "analyses.yaml"]))
+    analyses = {
+        f"{step}_{kind}"
+        for step in ("train_bridge", "predict_grasps", "simulate_top1")
+        for kind in ("fraction", "choice")
+    } | {"plot_scaling_curve", "compare_language_choices"}
+    assert {"plot_scaling_curve", "compare_language_choices"} <= rules
+    assert rules <= analyses  # no feature, model or table of the default run is redone
+
+
 def test_changing_a_stage_key_reruns_that_stage_only(ci_run, tmp_path):
     override = tmp_path / "more_configs.yaml"
     override.write_text("materials:\n  configs_per_object: 5\n")
@@ -341,7 +352,7 @@ def test_report_is_self_contained_with_every_figure_and_table_captioned(ci_run):
     snakemake(ci_run, "--report", str(report))
     html = report.read_text(errors="replace")
     assert report.stat().st_size > 200_000  # the figures are embedded, not linked
-    off_in_ci = {"scaling_curve.rst"}  # network.scaling is disabled in tests/ten_objects.yaml
+    off_in_ci = {"scaling_curve.rst"}  # network.scaling is off by default
     for caption in sorted(
         set((REPO / "workflow" / "report").glob("*.rst")) - {REPO / "workflow" / "report" / n for n in off_in_ci}
     ):

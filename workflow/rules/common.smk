@@ -8,7 +8,11 @@ SHARDS = list(range(config["shards"]))
 # network): with few cores the decompositions and baselines then fill the gaps instead of
 # holding up everything downstream.
 CRITICAL_PATH = 10
-ALL_TARGETS = []
+ALL_TARGETS = []  # the default run's targets
+# the opt-in analyses that retrain the network (features.language_choice, network.scaling):
+# targets of `rule all` too, but not of the run's time profile, so switching them on over a
+# finished default run adds their jobs and reruns nothing of it
+ANALYSIS_TARGETS = []
 
 
 wildcard_constraints:
@@ -29,11 +33,12 @@ FEAT = config["features"]
 OFFICIAL_VISION = bool(FEAT["vision"]["seg_checkpoint"] and FEAT["vision"]["cls_checkpoint"])
 VISION_MODEL = [] if OFFICIAL_VISION else ["results/features/vision_model"]
 NET = config["network"]
-# the choices compared; w/o Language and the configured feature are the main run's models
+# the choices compared; w/o Language and the configured feature are the main run's models.
+# extract_language writes every choice's feature whether or not the comparison is on (the same
+# pass of the model), so switching it on later never reruns the language features.
 LANGUAGE_CHOICE = FEAT["language_choice"]
-CHOICES = (
-    LANGUAGE_CHOICE["choices"] if LANGUAGE_CHOICE["enabled"] and {"full", "no_language"} <= set(NET["variants"]) else []
-)
+CHOICE_FEATURES = LANGUAGE_CHOICE["choices"] if {"full", "no_language"} <= set(NET["variants"]) else []
+CHOICES = CHOICE_FEATURES if LANGUAGE_CHOICE["enabled"] else []
 EVAL = config["evaluation"]
 PHYGRASP = {("phygrasp" if v == "full" else f"phygrasp_{v}"): v for v in NET["variants"]}
 METHOD_OF = {variant: method for method, variant in PHYGRASP.items()}  # the main run's simulated method
@@ -129,8 +134,9 @@ def language_choice_inputs(wildcards):
 
 
 def profiled_targets(wildcards):
-    """Every target but the profile's own (read when the DAG is built, after every rule file has
-    added its targets): the profile starts when every other job of the run has finished."""
+    """Every default target but the profile's own (read when the DAG is built, after every rule
+    file has added its targets): the profile starts when every other job of the default run has
+    finished; the analyses' jobs are in it where they finished before."""
     return [target for target in ALL_TARGETS if target not in rules.profile_run.output]
 
 

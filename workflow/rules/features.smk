@@ -56,7 +56,7 @@ rule extract_language:
     output:
         # the language-choice features come from the same pass of the model
         features="results/features/language/shard-{shard}.parquet",
-        choices=[f"results/language_choice/{c}/features/shard-{{shard}}.parquet" for c in CHOICES],
+        choices=[f"results/language_choice/{c}/features/shard-{{shard}}.parquet" for c in CHOICE_FEATURES],
     log:
         "results/logs/features/extract_language-{shard}.log",
     benchmark:
@@ -66,7 +66,7 @@ rule extract_language:
         "../envs/torch.yaml"
     params:
         language=FEAT["language"],
-        choices=CHOICES,
+        choices=CHOICE_FEATURES,
     script:
         "../scripts/extract_language.py"
 

@@ -81,4 +81,4 @@ rule compare_language_choices:
 
 if CHOICES:
 
-    ALL_TARGETS += rules.compare_language_choices.output
+    ANALYSIS_TARGETS += rules.compare_language_choices.output

@@ -85,4 +85,4 @@ rule plot_scaling_curve:
 
 if SCALED:
 
-    ALL_TARGETS += rules.plot_scaling_curve.output
+    ANALYSIS_TARGETS += rules.plot_scaling_curve.output

@@ -52,7 +52,7 @@ properties:
     additionalProperties: false
     description: "the full network retrained on the language feature of other layers and poolings, top-1 simulated and its maps scored on the same test set beside the main run's full and no_language models: the full-vs-w/o-language gap of each choice (compare_language_choices); results/tables/language_choice.{csv,md}"
     properties:
-      enabled: {type: boolean, default: true, description: "include compare_language_choices in the default targets (it needs the full and no_language variants)"}
+      enabled: {type: boolean, default: false, description: "include compare_language_choices in the targets (it needs the full and no_language variants); off by default, an analysis beside the paper's tables that retrains the network: configs/analyses.yaml switches it on over a finished run without rerunning any of it"}
       choices: {type: array, items: {type: string, pattern: "^[0-9]+-(mean|last)$"}, minItems: 1, uniqueItems: true, default: ["19-last", "6-mean"], description: "<layer>-<pooling> of each retrained model (as features.language.layer and pooling); the configured feature is the main run's. extract_language writes every choice's feature in the same pass of the model as the configured one, so changing the choices reruns the language features (the configured feature comes out bit for bit the same)"}
   probe:
     type: object

@@ -38,7 +38,7 @@ properties:
     additionalProperties: false
     description: "the data-scaling curve (results/tables/scaling.md, results/figures/scaling_curve.png): variants retrained on nested seeded fractions of the training set, top-1 simulated and SIM scored on the same test set; the full set is the main run's models"
     properties:
-      enabled: {type: boolean, default: true}
+      enabled: {type: boolean, default: false, description: "include plot_scaling_curve in the targets; off by default, an analysis beside the paper's tables that retrains the network: configs/analyses.yaml switches it on over a finished run without rerunning any of it"}
       fractions:
         type: array
         items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
