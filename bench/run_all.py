@@ -150,14 +150,24 @@ def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int], analyse
     here = run_units(results, config())
     there = target_units(config(PAPER), here)
     training = jobs[jobs.rule == "train_bridge"]
+    with_analyses = (
+        "With the language-choice comparison and the data-scaling curve switched on "
+        "(`--configfile configs/paper-scale.yaml configs/analyses.yaml`): "
+    )
+    unmeasured = sorted(set(analyses_jobs) - set(paper_jobs) - set(jobs.rule))
     return (
         f"**The paper-scale DAG in core-hours** (configs/paper-scale.yaml), from the default run's {len(jobs)} jobs. "
         f"Its training ran {here.train_epochs * len(training) / training.cpu_time.sum():.0f} instance-epochs per CPU-second "
         f"over its {len(training)} train_bridge jobs (validation, checkpoints and start-up included).\n\n"
         + projection_table(project(jobs, here, there, paper_jobs), here, there)
-        + "\nWith the language-choice comparison and the data-scaling curve switched on "
-        f"(`--configfile configs/paper-scale.yaml configs/analyses.yaml`): "
-        f"**{project(jobs, here, there, analyses_jobs).core_h_target.sum():,.1f}** core-h.\n"
+        + "\n"
+        + with_analyses
+        + (
+            f"not projected: the run under {results} has no jobs of {', '.join(unmeasured)} to scale "
+            "(switch the analyses on over it, configs/analyses.yaml).\n"
+            if unmeasured
+            else f"**{project(jobs, here, there, analyses_jobs).core_h_target.sum():,.1f}** core-h.\n"
+        )
     )
 
 
