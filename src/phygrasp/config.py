@@ -125,7 +125,7 @@ def stage_params(config: dict) -> dict:
         "contact_graspnet": shared["contact_graspnet"],
         "top_k": config["evaluation"]["top_k"],
         "inference": config["inference"],
-        "features": config["features"],
+        "features": {k: config["features"][k] for k in ("vision", "language")},  # not the analyses' switches
         "device": config["network"]["device"],
     }
     return shared | {"scenarios": scenarios}
