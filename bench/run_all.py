@@ -156,7 +156,8 @@ def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int], analyse
     )
     unmeasured = sorted(set(analyses_jobs) - set(paper_jobs) - set(jobs.rule))
     return (
-        f"**The paper-scale DAG in core-hours** (configs/paper-scale.yaml), from the default run's {len(jobs)} jobs. "
+        f"**The paper-scale DAG in core-hours** (configs/paper-scale.yaml), from the run's {len(jobs)} jobs "
+        "(its default targets' and those of any analyses run over it). "
         f"Its training ran {here.train_epochs * len(training) / training.cpu_time.sum():.0f} instance-epochs per CPU-second "
         f"over its {len(training)} train_bridge jobs (validation, checkpoints and start-up included).\n\n"
         + projection_table(project(jobs, here, there, paper_jobs), here, there)

@@ -200,7 +200,8 @@ def test_ten_object_dry_run_lists_the_profile_sizes_and_small_computed_ones(dry_
 
 
 def test_computed_memory_covers_the_default_configs_measured_peaks(dry_run):
-    mem = listed_mem_mb(dry_run())
+    # with the analyses (off by default) switched on, so that their rules' peaks are checked too
+    mem = listed_mem_mb(dry_run("--configfile", str(REPO / "configs" / "analyses.yaml")))
     for rule, peak in MEASURED_PEAK_MB["default"].items():
         assert mem[rule] >= peak, f"{rule}: asks for {mem[rule]} MB, peaked at {peak} MB on the default config"
 
