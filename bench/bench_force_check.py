@@ -29,7 +29,7 @@ sys.path.insert(0, str(REPO / "tests"))
 from test_grasps_helpers import CvxpyForceCheck  # noqa: E402
 
 from phygrasp.grasps import DEFAULT_PARAMS, label_instances, sample_clouds  # noqa: E402
-from phygrasp.grasps.candidates import CODE, PENDING, REASONS, sample_candidates  # noqa: E402
+from phygrasp.grasps.candidates import CODE, PENDING, sample_candidates  # noqa: E402
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities  # noqa: E402
 from phygrasp.grasps.geometry import PartUnion  # noqa: E402
 from phygrasp.grasps.labels import STAGE  # noqa: E402
@@ -39,6 +39,7 @@ from phygrasp.objects import load_parts  # noqa: E402
 from phygrasp.objects.catalog import build_objects  # noqa: E402
 from phygrasp.objects.generator import generate_dataset  # noqa: E402
 from phygrasp.rng import rng_for  # noqa: E402
+from phygrasp.schemas import GRASP_REASONS  # noqa: E402
 
 PAPER_INSTANCES = 193_856
 SEED = 0
@@ -142,7 +143,7 @@ def main() -> None:
                 )[0]
             )
         t_b = time.perf_counter() - t0
-        ours_sub = np.array([REASONS[c] for c in codes[pick]])
+        ours_sub = np.array([GRASP_REASONS[c] for c in codes[pick]])
         ref_codes = np.array(ref_codes)
 
         clouds = sample_clouds(objects, objects_dir, 2048, SEED)

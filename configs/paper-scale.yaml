@@ -37,13 +37,12 @@ features:
     # the paper's encoders were pretrained on fixed-size datasets, not on PhyGrasp's objects: the
     # segmenter on ShapeNetPart (12,137 training shapes), the classifier on ModelNet40 (9,843);
     # ours pretrain on a seeded subset of that size instead of all ~25,700 training objects
-    # (10.1 instead of 21.4 projected core-hours from 69924b7's default run)
+    # (the README's "Paper scale and clusters" gives both projections from the last default run)
     max_pretrain_objects: 12137
   # the language-choice comparison and the data-scaling curve (off by default) retrain the network
-  # (28.2 of this DAG's 99.9 projected core-hours with them on, projected from 69924b7's default
-  # run; bench/RESULTS.md gives both totals of the last run); they explain the default run's
-  # small-data results, and the paper has neither. configs/analyses.yaml, given after this file,
-  # runs them.
+  # (bench/RESULTS.md gives this DAG's projected core-hours without and with them, from the last
+  # default run); they explain the default run's small-data results, and the paper has neither.
+  # configs/analyses.yaml, given after this file, runs them.
 
 network:
   epochs: 40               # the authors' (config.yaml sets 14 for its 5,729 training instances)

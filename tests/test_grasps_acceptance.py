@@ -6,11 +6,12 @@ import pytest
 import trimesh
 from test_grasps_helpers import HEAD_CENTER, hammer_parts, soft_finger_gamma
 
-from phygrasp.grasps.candidates import CODE, PENDING, REASONS, sample_candidates, trace_pairs
+from phygrasp.grasps.candidates import CODE, PENDING, sample_candidates, trace_pairs
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities
 from phygrasp.grasps.geometry import PartUnion
 from phygrasp.gripper import Gripper
 from phygrasp.rng import rng_for
+from phygrasp.schemas import GRASP_REASONS
 
 G0 = 9.81
 # the materials table's values (friction, density kg/m^3, max normal force 10^fragility N)
@@ -30,13 +31,13 @@ def grasp(union, p1, n1, v, parts_mu, parts_fmax, mass, com, gripper=Gripper(), 
         gripper,
     )
     if c.code[0] != PENDING:
-        return REASONS[c.code[0]], np.nan
+        return GRASP_REASONS[c.code[0]], np.nan
     parts = np.array([[c.part1[0], c.part2[0]]])
     mu, fmax = np.asarray(parts_mu)[parts], np.asarray(parts_fmax)[parts]
     r = ForceChecker(gripper, disturbance_gravities(G0, tilt), **kw).check(
         c.p1, c.n1, c.p2, c.n2, c.axis, mu, fmax, mass, com
     )
-    return REASONS[r.code[0]], r.squeeze[0]
+    return GRASP_REASONS[r.code[0]], r.squeeze[0]
 
 
 def cube(material, gripper=Gripper(), v=(1.0, 0.0, 0.0), mu=None):

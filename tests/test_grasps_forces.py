@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from test_grasps_helpers import CvxpyForceCheck, check_one, random_problems, soft_finger_gamma
 
-from phygrasp.grasps.candidates import CODE, REASONS
+from phygrasp.grasps.candidates import CODE
 from phygrasp.grasps.forces import (
     ForceChecker,
     disturbance_gravities,
@@ -12,6 +12,7 @@ from phygrasp.grasps.forces import (
     squeeze_direction,
 )
 from phygrasp.gripper import Gripper
+from phygrasp.schemas import GRASP_REASONS
 
 G0 = 9.81
 X = np.array([1.0, 0.0, 0.0])
@@ -201,7 +202,7 @@ def test_matches_independent_cvxpy_formulation():
     ref = CvxpyForceCheck(grip, gravities)
     got = [check_one(ours, p) for p in probs]
     want = [ref.decide(p) for p in probs]
-    code = np.array([REASONS[r.code[0]] for r in got])
+    code = np.array([GRASP_REASONS[r.code[0]] for r in got])
     ref_code = np.array([w[0] for w in want])
     assert np.mean((code == "feasible") == (ref_code == "feasible")) >= 0.99
     assert np.mean(code == ref_code) >= 0.99

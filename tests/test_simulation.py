@@ -11,7 +11,8 @@ from test_grasps_helpers import soft_finger_gamma
 
 from phygrasp.gripper import Gripper
 from phygrasp.materials import combine_mass_properties
-from phygrasp.simulation import REASONS, decomposition, simulate_pairs
+from phygrasp.schemas import TRIAL_REASONS
+from phygrasp.simulation import decomposition, simulate_pairs
 from phygrasp.simulation.decomposition import convex_parts
 from phygrasp.simulation.scene import body_mass_properties, build_object, part_inertials
 
@@ -202,7 +203,7 @@ def test_refusals(tmp_path, cube):
     assert wide["max_force_per_part"] == [0.0] and wide["lift_height"] == 0.0
     inside = run(cube, inst, pair(0.01), tmp_path)[0]  # pads would start inside the cube
     assert inside["reason"] == "collision_on_approach"
-    assert all(r in REASONS for r in (wide["reason"], narrow["reason"], inside["reason"]))
+    assert all(r in TRIAL_REASONS for r in (wide["reason"], narrow["reason"], inside["reason"]))
 
 
 def test_shake_makes_a_marginal_grasp_fail(tmp_path, cube):

@@ -32,8 +32,7 @@ from phygrasp.grasps.geometry import PartUnion, group_last
 from phygrasp.gripper import Gripper
 from phygrasp.schemas import GRASP_REASONS
 
-REASONS = GRASP_REASONS  # one code per candidate, documented in phygrasp.schemas
-CODE = {name: i for i, name in enumerate(REASONS)}
+CODE = {name: i for i, name in enumerate(GRASP_REASONS)}  # one code per candidate
 PENDING = -1  # passed every geometric test; awaits the force check
 
 GRAZING_COS = 0.02  # |n·v| below this: a tangential hit, neither entry nor exit
@@ -69,7 +68,7 @@ def pads_fit(union: PartUnion, p1, n1, p2, n2, radius: float, tolerance: float) 
 @dataclass
 class Candidates:
     """Candidate pairs of one instance (arrays over candidates). ``n1``/``n2`` are outward unit
-    normals, ``axis`` the unit closing direction p1 -> p2, ``code`` an index into REASONS or
+    normals, ``axis`` the unit closing direction p1 -> p2, ``code`` an index into GRASP_REASONS or
     PENDING; p2-side fields are NaN / -1 where the ray found no usable exit."""
 
     p1: np.ndarray

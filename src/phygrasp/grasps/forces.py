@@ -229,7 +229,7 @@ class _Problem:
 
 @dataclass
 class ForceResult:
-    """Per candidate: reason ``code`` (REASONS index), least squeeze ``squeeze`` s* (N; NaN where
+    """Per candidate: reason ``code`` (GRASP_REASONS index), least squeeze ``squeeze`` s* (N; NaN where
     not computed: failures, and screened candidates until ``fill_squeeze``) and ``utilisation``
     (t* where the fragility SOCP ran, else the peak normal-force / limit ratio of the solution that
     certified the decision, an upper bound on t*); plus solver totals and per-call data."""

@@ -32,13 +32,13 @@ from scipy.spatial import cKDTree
 
 from phygrasp.config import defaults, stage_params
 from phygrasp.grasps.affordance import affordance_map
-from phygrasp.grasps.candidates import CODE, PENDING, REASONS, sample_candidates
+from phygrasp.grasps.candidates import CODE, PENDING, sample_candidates
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities
 from phygrasp.grasps.geometry import PartUnion
 from phygrasp.gripper import Gripper
 from phygrasp.objects import load_parts
 from phygrasp.rng import rng_for
-from phygrasp.schemas import CLOUDS, GRASPS, REJECTS
+from phygrasp.schemas import CLOUDS, GRASP_REASONS, GRASPS, REJECTS
 
 log = logging.getLogger(__name__)
 STAGE = "grasps"
@@ -162,7 +162,7 @@ def label_instances(
         "n_labelled": len(rows),
         "n_rejected": len(rejects),
         "reject_reasons": dict(Counter(r["reason"] for r in rejects)),
-        "reason_counts": {r: int(totals.get(r, 0)) for r in REASONS},
+        "reason_counts": {r: int(totals.get(r, 0)) for r in GRASP_REASONS},
         "n_solves": int(stats["n_solves"]),
         "solve_time_s": float(stats["solve_time_s"]),
         "wall_time_s": wall,
@@ -256,9 +256,9 @@ def label_instance(
     squeeze = np.full(len(cand.code), np.nan)
     squeeze[pend] = res.squeeze
 
-    counts = np.bincount(cand.code, minlength=len(REASONS))
+    counts = np.bincount(cand.code, minlength=len(GRASP_REASONS))
     private = {
-        "_counts": dict(zip(REASONS, counts.tolist())),
+        "_counts": dict(zip(GRASP_REASONS, counts.tolist())),
         "_n_solves": res.n_solves,
         "_solve_time": res.solve_time,
         "_statuses": res.statuses,
@@ -267,7 +267,7 @@ def label_instance(
     if len(pos_all) < int(params["min_positives"]):
         detail = (
             f"{len(pos_all)} feasible of {len(cand.code)} candidates (need {params['min_positives']}); "
-            + ", ".join(f"{r}={c}" for r, c in zip(REASONS, counts) if c)
+            + ", ".join(f"{r}={c}" for r, c in zip(GRASP_REASONS, counts) if c)
         )
         return None, {"reason": "too_few_positives", "detail": detail, **private}
 
@@ -283,9 +283,9 @@ def label_instance(
         **_pairs("pos", cand, pos, tree),
         "pos_margin": (gripper.grip_force / squeeze[pos]).astype(np.float32),
         **_pairs("neg", cand, neg, tree),
-        "neg_reason": [REASONS[c] for c in cand.code[neg]],
+        "neg_reason": [GRASP_REASONS[c] for c in cand.code[neg]],
         "affordance": affordance_map(xyz.astype(np.float64), contacts, sigma),
-        "reason_counts": dict(zip(REASONS, counts.tolist())),
+        "reason_counts": dict(zip(GRASP_REASONS, counts.tolist())),
         "n_candidates": len(cand.code),
         "n_positive": len(pos_all),
         "n_solves": res.n_solves,

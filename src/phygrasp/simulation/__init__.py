@@ -6,6 +6,6 @@ gripper_sim.build_gripper(...)    force-limited, gear-coupled two-pad gripper on
 trial.simulate_pairs(...)         the entry point: one result dict per contact pair
 """
 
-from phygrasp.simulation.trial import REASONS, simulate_pairs
+from phygrasp.simulation.trial import simulate_pairs
 
-__all__ = ["REASONS", "simulate_pairs"]
+__all__ = ["simulate_pairs"]

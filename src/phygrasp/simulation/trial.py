@@ -34,14 +34,12 @@ import trimesh
 
 from phygrasp.config import DECOMPOSITION_KEYS, defaults, stage_params
 from phygrasp.gripper import Gripper
-from phygrasp.schemas import TRIAL_REASONS
 from phygrasp.simulation.decomposition import convex_parts
 from phygrasp.simulation.gripper_sim import build_gripper, hold_lift, palm_pose, squeeze
 from phygrasp.simulation.scene import PartInertials, build_object, part_inertials
 
 log = logging.getLogger(__name__)
 
-REASONS = TRIAL_REASONS
 
 # the trial keys of the workflow's simulation params (config.stage_params, with gravity)
 DEFAULTS = {k: v for k, v in stage_params(defaults())["simulation"].items() if k not in DECOMPOSITION_KEYS}
@@ -189,7 +187,7 @@ def simulate_pairs(
     labels have them): the pads then first touch exactly at the contacts; without them the pads
     sit on the pair axis.
 
-    Each dict: success (bool), reason (one of ``REASONS``), max_force_per_part (N, per part, peak
+    Each dict: success (bool), reason (one of ``TRIAL_REASONS``), max_force_per_part (N, per part, peak
     summed pad normal force), lift_height (m the object rose from the start of the lift to the end),
     duration_s (wall-clock seconds of the trial).
     """
