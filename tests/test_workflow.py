@@ -192,7 +192,9 @@ def test_the_analyses_switched_on_over_a_finished_run_add_their_jobs_only(ci_run
         for kind in ("fraction", "choice")
     } | {"plot_scaling_curve", "compare_language_choices"}
     assert {"plot_scaling_curve", "compare_language_choices"} <= rules
-    assert rules <= analyses  # no feature, model or table of the default run is redone
+    # no feature, model or table of the default run is redone; `all`, the target rule without
+    # outputs, is planned whenever any job is
+    assert rules <= analyses | {"all"}
 
 
 def test_changing_a_stage_key_reruns_that_stage_only(ci_run, tmp_path):
