@@ -1,6 +1,7 @@
 """Throughput of feature extraction: vision objects/s, language instances/s, peak RSS.
 
     .venv/bin/python bench/bench_features.py [--objects 32] [--instances 64] [--part vision|language|both]
+        [--extract-batch-size 16] [--batch-size 16]
 
 Vision uses default-architecture PointNeXt-S models (random weights: throughput does not depend on
 them) on toy two-part clouds of 2048 points; language uses the bundled SmolLM2-135M-Instruct at the
@@ -23,14 +24,14 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def bench_vision(n_objects: int, threads: int) -> dict:
+def bench_vision(n_objects: int, extract_batch_size: int, threads: int) -> dict:
     from phygrasp.features import vision
     from phygrasp.features.toyshapes import make_objects
 
     clouds, labels = make_objects(-(-n_objects // 4), seed=0, n_points=2048)
     clouds = clouds.slice(0, n_objects)
     labels = labels.iloc[:n_objects].assign(split="train")
-    cfg = {"epochs": 0, "threads": threads}
+    cfg = {"epochs": 0, "threads": threads, "extract_batch_size": extract_batch_size}
     with tempfile.TemporaryDirectory() as tmp:
         vision.pretrain_vision(clouds, labels, cfg, seed=0, out_dir=Path(tmp))  # epochs 0: random init
         vision.extract_vision(clouds.slice(0, 2), Path(tmp), cfg)  # warm-up
@@ -42,6 +43,7 @@ def bench_vision(n_objects: int, threads: int) -> dict:
         "objects": n_objects,
         "seconds": dt,
         "objects_per_s": n_objects / dt,
+        "extract_batch_size": extract_batch_size,
         "global_dim": g.shape[1],
         "local_shape": list(loc.shape[1:]),
         "threads": threads,
@@ -89,7 +91,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--objects", type=int, default=32)
     ap.add_argument("--instances", type=int, default=64)
-    ap.add_argument("--batch-size", type=int, default=16)
+    ap.add_argument("--batch-size", type=int, default=16, help="language: texts per forward pass")
+    ap.add_argument("--extract-batch-size", type=int, default=16, help="vision: point subsets per forward pass")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--part", choices=["vision", "language", "both"], default="both")
     args = ap.parse_args()
@@ -98,7 +101,7 @@ def main() -> None:
             subprocess.run([sys.executable, __file__, *sys.argv[1:], "--part", part], check=True)  # last --part wins
         return
     if args.part == "vision":
-        res = bench_vision(args.objects, args.threads)
+        res = bench_vision(args.objects, args.extract_batch_size, args.threads)
     else:
         res = bench_language(args.instances, args.batch_size, args.threads)
     print(json.dumps(res))

@@ -92,6 +92,15 @@ def test_batch_and_padding_invariance(tiny_lm):
     assert np.abs(alone[1] - alone[3]).max() > 1e-3
 
 
+def test_at_batch_size_one_a_texts_feature_is_the_same_bits_whatever_texts_are_beside_it(tiny_lm):
+    """batch_size 1: no padding and no batch-mates, so a shard's features do not depend on which
+    other texts the shard holds (any ``shards``); larger batches agree only to float tolerance."""
+    model, tok = tiny_lm
+    every = language.extract_language(TEXTS, model, tok, 2, 1)
+    some = [3, 0, 4]
+    np.testing.assert_array_equal(language.extract_language([TEXTS[i] for i in some], model, tok, 2, 1), every[some])
+
+
 def test_neutral_sentence_and_relative_layer(tiny_lm):
     model, tok = tiny_lm
     assert language.NEUTRAL_SENTENCE == "This is an object."

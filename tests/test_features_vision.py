@@ -181,6 +181,21 @@ def test_extract_vision_shapes_determinism_and_parquet(trained, toy, tmp_path):
     np.testing.assert_array_equal(rl, l1)
 
 
+@pytest.mark.slow
+def test_one_object_per_pass_makes_features_independent_of_the_other_objects_bit_for_bit(tmp_path):
+    """extract_batch_size 1: each forward pass holds one object's point subsets only, so a shard's
+    features are the same bits whatever other objects the shard holds (any ``shards``). The
+    default-size models on 2,048-point clouds: there, passes of several objects differ in the last bits."""
+    clouds, labels = make_objects(2, seed=0, n_points=2048)
+    cfg = {"epochs": 0, "threads": 1}  # random weights: the batching, not the training, is under test
+    vision.pretrain_vision(clouds, labels.assign(split="train"), cfg, seed=0, out_dir=tmp_path)
+    one = dict(cfg, extract_batch_size=1)
+    g, loc, _ = vision.extract_vision(clouds, tmp_path, one)
+    parts = [vision.extract_vision(clouds.slice(start, length), tmp_path, one) for start, length in ((0, 3), (3, 5))]
+    np.testing.assert_array_equal(np.concatenate([p[0] for p in parts]), g)
+    np.testing.assert_array_equal(np.concatenate([p[1] for p in parts]), loc)
+
+
 def _rotated(clouds: pa.Table, rotation: np.ndarray) -> pa.Table:
     """``clouds`` with every point and normal (row vectors) multiplied by ``rotation``."""
     _, xyz, normals, _ = vision.clouds_arrays(clouds)

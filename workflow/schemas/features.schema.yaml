@@ -22,7 +22,7 @@ properties:
       scale_range: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, default: [0.8, 1.2], description: anisotropic scaling augmentation}
       jitter_sigma: {type: number, minimum: 0, default: 0.001}
       jitter_clip: {type: number, minimum: 0, default: 0.005}
-      extract_batch_size: {type: integer, minimum: 1, default: 16}
+      extract_batch_size: {type: integer, minimum: 1, default: 16, description: "point subsets of points_per_pass per extraction forward pass, rounded down to whole objects (at least one). With several objects in a pass an object's features depend on the others in the last bits (float summation order), so another shards count gives other bits; up to cloud points / points_per_pass (1 always) puts one object in a pass: the same bits whatever shards (tests/test_features_vision.py), and on 2,048-point clouds about half the CPU (bench/bench_features.py --part vision --threads 1 --extract-batch-size 1 against 16)"}
       threads: {type: integer, minimum: 1, default: 1, description: "torch CPU threads (1: on few cores, parallel jobs use them better; the rules declare 1 thread)"}
       seg_category_ids:
         type: object
@@ -36,7 +36,7 @@ properties:
     properties:
       model_path: {type: [string, "null"], default: null, description: null = bundled SmolLM2-135M-Instruct; any local HF model folder or .gguf (e.g. Llama-2-7B)}
       layer: {type: [integer, "null"], minimum: 0, default: null, description: hidden_states index (0 = embeddings); null = the paper's relative depth 20/32 (19 of SmolLM2's 30 blocks)}
-      batch_size: {type: integer, minimum: 1, default: 16}
+      batch_size: {type: integer, minimum: 1, default: 16, description: "texts per forward pass, length-sorted and right-padded. A text's feature depends on its batch-mates in the last bits (float summation order), so another shards count gives other bits; 1 gives the same bits whatever shards (tests/test_features_language.py) at 1.2-1.8x the CPU per text (bench/bench_features.py --part language --threads 1 --batch-size 1 against 8)"}
       pooling: {type: string, enum: [mean, last], default: mean, description: "one feature from a text's token states: mean over its tokens, or the last token's state (with causal attention the only one that has read the whole text); recorded in the files' metadata as mean_nonpad / last_nonpad"}
   language_probe:
     type: object
