@@ -9,6 +9,7 @@ import pytest
 
 from phygrasp.baselines import analytical
 from phygrasp.evaluation import methods, scenarios
+from phygrasp.evaluation.tables import instance_success
 from phygrasp.grasps import label_instances, sample_clouds
 from phygrasp.gripper import Gripper
 from phygrasp.objects.catalog import build_objects
@@ -134,7 +135,16 @@ def test_evaluate_simulates_the_top_k_of_each_instance(world):
         pa.compute.invert(pa.compute.equal(pairs.column("instance_id"), "banana-0900:001"))
     )  # no pairs: no rows
     trials = methods.evaluate(
-        pairs, "analytical", inst, w["objects"], w["root"] / "objects", Gripper(), {}, w["root"] / "cache", top_k=2
+        pairs,
+        "analytical",
+        inst,
+        w["objects"],
+        w["root"] / "objects",
+        Gripper(),
+        {},
+        w["root"] / "cache",
+        top_k=2,
+        stop_after_success=False,
     )
     assert trials.schema.equals(SIM_TRIALS, check_metadata=True)
     assert trials.column("instance_id").to_pylist() == ["pill_bottle-0900:000"] * 2
@@ -144,3 +154,18 @@ def test_evaluate_simulates_the_top_k_of_each_instance(world):
         r in ("success", "slipped", "broke", "collision_on_approach") for r in trials.column("reason").to_pylist()
     )
     assert trials.column("success").to_pylist() == [r == "success" for r in trials.column("reason").to_pylist()]
+
+
+def test_stopping_after_a_success_keeps_every_top_k_success_and_collision(world):
+    w = world
+    pairs = analytical.analytical(w["grasps"], 0)
+    inst = w["instances"].filter(pa.compute.is_in(w["instances"].column("instance_id"), pairs.column("instance_id")))
+    args = (pairs, "analytical", inst, w["objects"], w["root"] / "objects", Gripper(), {}, w["root"] / "cache", 4)
+    full = methods.evaluate(*args, stop_after_success=False)
+    stopped = methods.evaluate(*args, stop_after_success=True)
+    ids = inst.column("instance_id").to_pylist()
+    for k in (1, 2, 4):
+        assert (instance_success(stopped, ids, k) == instance_success(full, ids, k)).all()
+    reasons = list(zip(full.column("reason").to_pylist(), stopped.column("reason").to_pylist()))
+    assert any(b == "after_success" for _, b in reasons)  # the fixture has ranks after a success
+    assert [a == "collision_on_approach" for a, _ in reasons] == [b == "collision_on_approach" for _, b in reasons]

@@ -224,6 +224,23 @@ def test_same_trial_twice_is_identical(tmp_path):
         assert a == b
 
 
+def test_stop_after_success_checks_only_the_approach_of_the_pairs_after_the_first_success(tmp_path):
+    parts = [box([0.05, 0.05, 0.05]), box([0.05, 0.05, 0.03], centre=(0, 0, 0.04))]
+    inst = instance_for(parts, 500, 0.8, [100.0, 5.0])
+    fragile, sturdy, inside = pair(0.025, z=0.04), pair(0.025), pair(0.01)  # broke, held, collides
+    pairs = np.concatenate([fragile, sturdy, fragile, inside, sturdy])
+    full = simulate_pairs(parts, inst, pairs, Gripper(), {}, tmp_path)
+    stopped = simulate_pairs(parts, inst, pairs, Gripper(), {}, tmp_path, stop_after_success=True)
+    assert [r["reason"] for r in full] == ["broke", "success", "broke", "collision_on_approach", "success"]
+    for a, b in zip(full[:2], stopped[:2]):  # up to the first success: the same trials
+        a, b = dict(a), dict(b)
+        a.pop("duration_s"), b.pop("duration_s")
+        assert a == b
+    assert [r["reason"] for r in stopped[2:]] == ["after_success", "collision_on_approach", "after_success"]
+    assert not any(r["success"] for r in stopped[2:]) and "after_success" in TRIAL_REASONS
+    assert all(r["lift_height"] == 0.0 and r["max_force_per_part"] == [0.0, 0.0] for r in stopped[2:])
+
+
 # --- convex decomposition -------------------------------------------------------------------------
 
 

@@ -124,6 +124,7 @@ def stage_params(config: dict) -> dict:
         "simulation": shared["simulation"],
         "contact_graspnet": shared["contact_graspnet"],
         "top_k": config["evaluation"]["top_k"],
+        "stop_after_success": config["evaluation"]["stop_after_success"],
         "inference": config["inference"],
         "features": {k: config["features"][k] for k in ("vision", "language")},  # not the analyses' switches
         "device": config["network"]["device"],

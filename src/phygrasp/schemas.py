@@ -220,6 +220,9 @@ TRIAL_REASONS = (
     "too_wide",  # width > the gripper's opening (not simulated)
     "too_narrow",  # width < its closed width (not simulated)
     "sim_error",  # an exception or a non-finite state
+    # approach checked and clear, not stepped further: an earlier rank of the same instance
+    # succeeded, so no top-k success depends on it (evaluation.stop_after_success)
+    "after_success",
 )
 SIM_TRIALS = _schema(
     "sim_trials",

@@ -57,6 +57,7 @@ use rule simulate_grasps as simulate_top1_choice with:
         simulation=SIM_PARAMS,
         gripper=config["gripper"],
         top_k=1,
+        stop_after_success=EVAL["stop_after_success"],
 
 
 rule compare_language_choices:

@@ -55,6 +55,7 @@ use rule simulate_grasps as simulate_top1_fraction with:
         simulation=SIM_PARAMS,
         gripper=config["gripper"],
         top_k=1,
+        stop_after_success=EVAL["stop_after_success"],
 
 
 rule plot_scaling_curve:

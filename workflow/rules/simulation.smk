@@ -47,6 +47,7 @@ rule simulate_grasps:
         simulation=SIM_PARAMS,
         gripper=config["gripper"],
         top_k=EVAL["top_k"],
+        stop_after_success=EVAL["stop_after_success"],
     script:
         "../scripts/simulate_grasps.py"
 

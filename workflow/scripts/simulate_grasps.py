@@ -37,6 +37,7 @@ with job(smk, "simulate_grasps") as run:
         p.simulation,
         Path(smk.input.hulls),
         p.top_k,
+        stop_after_success=p.stop_after_success,
     )
     write_table(trials, smk.output[0], SIM_TRIALS)
     success = trials.column("success").to_pylist()

@@ -2,7 +2,8 @@
 their simulated trials, scenarios and tables.
 
 methods.from_predictions(predictions)                              -> RANKED_PAIRS
-methods.evaluate(pairs, method, instances, objects, objects_dir, gripper, sim_cfg, cache_dir, top_k)
+methods.evaluate(pairs, method, instances, objects, objects_dir, gripper, sim_cfg, cache_dir, top_k,
+                 stop_after_success=...)
                                                                    -> SIM_TRIALS
 scenarios.scenario_objects(root, seed, n_variants) / scenario_instances(objects)
                                                                    -> (INSTANCES, texts)

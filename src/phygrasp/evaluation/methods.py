@@ -88,10 +88,14 @@ def evaluate(
     gripper: Gripper,
     sim_cfg: Mapping,
     cache_dir: Path,
-    top_k: int = 5,
+    top_k: int,
+    *,
+    stop_after_success: bool,
 ) -> pa.Table:
     """Simulate the ``top_k`` best-ranked pairs of every instance in ``instances`` (SIM_TRIALS).
-    Instances without pairs get no rows (the tables count them as failures)."""
+    Instances without pairs get no rows (the tables count them as failures). ``stop_after_success``:
+    the pairs ranked after an instance's first success get their approach checked only
+    (``simulation.trial``), which leaves every top-k success and the collision share unchanged."""
     from phygrasp.simulation import simulate_pairs
 
     objs = {r["object_id"]: r for r in objects.to_pylist()}
@@ -108,7 +112,9 @@ def evaluate(
             parts_cache[oid] = load_parts(objects_dir, objs[oid])
         contacts = np.stack([vecs(mine.column("p1")), vecs(mine.column("p2"))], 1)
         normals = np.stack([vecs(mine.column("n1")), vecs(mine.column("n2"))], 1)
-        results = simulate_pairs(parts_cache[oid], inst, contacts, gripper, sim_cfg, Path(cache_dir), normals=normals)
+        results = simulate_pairs(
+            parts_cache[oid], inst, contacts, gripper, sim_cfg, Path(cache_dir), normals, stop_after_success
+        )
         for rank, res in zip(mine.column("rank").to_pylist(), results):
             out["instance_id"].append(inst["instance_id"])
             out["method"].append(method)

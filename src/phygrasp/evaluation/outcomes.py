@@ -1,7 +1,9 @@
 """How each method's simulated trials ended: the share of every outcome code (``TRIAL_REASONS``)
 over all of a method's trials (every rank) on the general test set, so a method's approach-
 collision share is generated beside its success rates (``tables.write_tables`` writes it as
-``trial_outcomes``).
+``trial_outcomes``). Every rank's approach is checked even with ``evaluation.stop_after_success``
+(the ranks after a success are ``after_success`` unless they collide), so the collision share is
+the same with and without it.
 
     outcome_table(trials, instance_ids, methods, evaluated_on) -> DataFrame
     outcome_metrics(table) -> {"trial_outcomes.<method>.<code>": %}

@@ -148,6 +148,7 @@ def run_scenarios(
             params["simulation"],
             work_dir / "hulls",
             params["top_k"],
+            stop_after_success=params["stop_after_success"],
         )
         log.info(
             "%s: %d pairs, %d trials, %d successes",

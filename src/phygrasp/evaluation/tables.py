@@ -194,7 +194,9 @@ def write_table(
         headers = ["Method", "Trials", *(f"{code} %" for code in TRIAL_REASONS)]
         note = (
             "Shares of all of a method's trials, every rank of its top-5; a method run on a subset of "
-            "the test objects is counted on that subset."
+            "the test objects is counted on that subset. after_success: the approach was clear but the "
+            "trial was not stepped further, since a higher rank of the instance had already succeeded "
+            "(evaluation.stop_after_success; top-k success and the collision share are unchanged by it)."
         )
     else:
         cols = ["method", "scenario", *SCENARIO_COLUMNS, "overall"]

@@ -19,6 +19,10 @@ never depends on the trials before it):
    ``slipped``. Both end the trial at once (neither can be undone; slip is checked every
    ``CHECK_EVERY`` steps).
 6. Otherwise ``success``. Exceptions or non-finite states -> ``sim_error``.
+
+With ``stop_after_success``, the pairs after an instance's first success get steps 1-2 only: a pad
+overlap is still ``collision_on_approach``, any other pair ``after_success`` (no top-k success can
+depend on it, and the collision share over every rank stays what full trials give).
 """
 
 from __future__ import annotations
@@ -83,9 +87,11 @@ def run_trial(
     opts: dict,
     n1=None,
     n2=None,
+    approach_only: bool = False,
 ) -> dict:
     """Simulate one grasp of the object at contacts ``p1``, ``p2`` (object frame; outward normals
-    ``n1``, ``n2`` if known, see ``gripper_sim.pad_centres``); one result row."""
+    ``n1``, ``n2`` if known, see ``gripper_sim.pad_centres``); one result row. ``approach_only``:
+    stop after the approach check (``after_success`` where the pads are clear)."""
     start = time.perf_counter()
     n_parts = len(hull_files)
     peak = [0.0] * n_parts
@@ -95,7 +101,10 @@ def run_trial(
         result["reason"] = "too_wide" if width > gripper.max_width else "too_narrow"
         return _finish(result, start)
     try:
-        result.update(_simulate(client, hull_files, inertials, instance, (p1, p2, n1, n2), width, gripper, opts, peak))
+        contacts = (p1, p2, n1, n2)
+        result.update(
+            _simulate(client, hull_files, inertials, instance, contacts, width, gripper, opts, peak, approach_only)
+        )
     except (pb.error, RuntimeError, ValueError, FloatingPointError) as exc:
         log.warning("trial of %s failed in the simulator: %s", instance.get("instance_id"), exc)
     return _finish(result, start)
@@ -107,7 +116,7 @@ def _finish(result: dict, start: float) -> dict:
     return result
 
 
-def _simulate(client, hull_files, inertials, instance, contacts, width, gripper, opts, peak) -> dict:
+def _simulate(client, hull_files, inertials, instance, contacts, width, gripper, opts, peak, approach_only) -> dict:
     pb.resetSimulation(physicsClientId=client)
     pb.setPhysicsEngineParameter(
         fixedTimeStep=opts["time_step"],
@@ -126,6 +135,8 @@ def _simulate(client, hull_files, inertials, instance, contacts, width, gripper,
     overlap = pb.getClosestPoints(obj.body, g.body, 0.0, physicsClientId=client)
     if any(c[8] + info[11] < -opts["approach_tolerance"] for c in overlap):  # info[11]: hull margin
         return {"reason": "collision_on_approach"}
+    if approach_only:
+        return {"reason": "after_success"}
 
     local = (np.asarray(info[3]), np.asarray(pb.getMatrixFromQuaternion(info[4])).reshape(3, 3))
     com = np.asarray(instance["com"], float)
@@ -180,8 +191,11 @@ def simulate_pairs(
     cfg: Mapping,
     cache_dir: Path,
     normals: np.ndarray | None = None,
+    stop_after_success: bool = False,
 ) -> list[dict]:
     """Simulate every contact pair ``pairs`` (n, 2, 3) on one instance; one result dict per pair.
+    ``stop_after_success``: the pairs after the first success only get their approach checked
+    (``collision_on_approach`` or ``after_success``; the module docstring says why).
 
     ``normals`` (n, 2, 3), the outward surface normals at the contacts, when known (analytical
     labels have them): the pads then first touch exactly at the contacts; without them the pads
@@ -197,10 +211,11 @@ def simulate_pairs(
     pairs = np.asarray(pairs, float).reshape(-1, 2, 3)
     normals = [(None, None)] * len(pairs) if normals is None else np.asarray(normals, float).reshape(-1, 2, 3)
     client = pb.connect(pb.DIRECT)
+    results: list[dict] = []
     try:
-        return [
-            run_trial(client, hull_files, inertials, instance, p[0], p[1], gripper, opts, n[0], n[1])
-            for p, n in zip(pairs, normals)
-        ]
+        for p, n in zip(pairs, normals):
+            held = stop_after_success and any(r["success"] for r in results)
+            results.append(run_trial(client, hull_files, inertials, instance, p[0], p[1], gripper, opts, *n, held))
+        return results
     finally:
         pb.disconnect(physicsClientId=client)
