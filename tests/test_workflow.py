@@ -16,6 +16,8 @@ import pandas as pd
 import pytest
 from conftest import CI_CONFIG, REPO, SNAKEMAKE
 
+from phygrasp.schemas import TRIAL_REASONS
+
 pytestmark = pytest.mark.workflow
 MESHES_CONFIG = REPO / "tests" / "ten_meshes.yaml"
 
@@ -111,21 +113,18 @@ def test_dag_simulates_every_method_and_writes_the_tables(ci_run):
     for method in methods:
         trials = pd.read_parquet(ci_run / f"results/sim/{method}/trials.parquet")
         assert set(trials.instance_id) <= test_ids and (trials["rank"] < 5).all()
-        assert set(trials.reason) <= {
-            "success",
-            "slipped",
-            "broke",
-            "collision_on_approach",
-            "too_wide",
-            "too_narrow",
-            "sim_error",
-        }
+        assert set(trials.reason) <= set(TRIAL_REASONS)
+        # evaluation.stop_after_success: after an instance's first success only approaches are checked
+        first = trials[trials.success].groupby("instance_id")["rank"].min()
+        later = trials[trials["rank"] > trials.instance_id.map(first).fillna(5)]
+        assert set(later.reason) <= {"after_success", "collision_on_approach"}
     analytical = pd.read_parquet(ci_run / "results/sim/analytical/trials.parquet")
     assert set(analytical.instance_id) == test_ids  # every test instance has positives
-    # the wiring: analytical positives mostly hold in the simulator (0.85 of top-5 trials on this
-    # subset; a simulator that slipped every trial gives 0) ...
-    assert (analytical.reason == "success").mean() >= 0.6
+    # the wiring: analytical positives mostly hold in the simulator (top-5 on every instance and
+    # top-1 on 7 of the 8 of this subset; a simulator that slipped every trial gives 0) ...
+    assert analytical.groupby("instance_id").success.any().mean() >= 0.75
     assert (analytical[analytical["rank"] == 0].reason == "success").mean() >= 0.5
+    assert (analytical.reason == "after_success").any()
     # ... and the analytical ranker solves with each instance's materials, the physics-blind one
     # with a single default: their top-5 pairs differ (on all 8 test instances of this subset)
     ranked = {
