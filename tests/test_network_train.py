@@ -9,7 +9,7 @@ from safetensors.torch import load_file
 from phygrasp.network import BridgeData, train_bridge
 from phygrasp.network import checkpoint as ckpt
 from phygrasp.network.data import DeviceInputs
-from phygrasp.network.inference import load_model, pick_device
+from phygrasp.network.inference import load_model, pick_device, predict_points
 from phygrasp.network.losses import AutomaticWeightedLoss
 from phygrasp.network.synthetic import make_tables
 from phygrasp.network.train import evaluate, resolve_cfg
@@ -233,7 +233,7 @@ def test_pair_auc_by_group_is_one_half_for_negatives_that_copy_the_positives(tmp
         }
     )
     inputs = DeviceInputs(copied, "full", pick_device("cpu"))
-    auc = pair_auc_by_group(model, inputs, copied, copied.indices("val"), 4)
+    auc = pair_auc_by_group(model, copied, predict_points(model, inputs, copied.indices("val"), 4))
     assert set(auc) == {"all", *NEGATIVE_GROUPS}
     assert auc["too_wide"] == pytest.approx(0.5)
     assert np.isnan(auc["pad_collision"]) and 0.0 <= auc["force"] <= 1.0

@@ -25,12 +25,13 @@ VARIANTS = ("full", "no_local", "no_global", "no_language")
 
 def mlp(sizes: list[int], final_activation: bool) -> nn.Sequential:
     """Linear layers through ``sizes``, LayerNorm + ReLU after each (after the last only if
-    ``final_activation``)."""
+    ``final_activation``). The ReLU works in place: LayerNorm's backward reads its input, not its
+    output, so the values and gradients are the same and a step allocates one buffer less."""
     layers: list[nn.Module] = []
     for k, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
         layers.append(nn.Linear(a, b))
         if k < len(sizes) - 2 or final_activation:
-            layers += [nn.LayerNorm(b), nn.ReLU()]
+            layers += [nn.LayerNorm(b), nn.ReLU(inplace=True)]
     return nn.Sequential(*layers)
 
 

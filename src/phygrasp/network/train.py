@@ -23,12 +23,13 @@ import json
 import logging
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from phygrasp.allocator import retain_freed_memory
 from phygrasp.config import defaults
 from phygrasp.determinism import DeterministicTorch
 from phygrasp.metrics import affordance_metrics_batch
@@ -154,6 +155,7 @@ def train_bridge(
     cfg = resolve_cfg(cfg)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    retain_freed_memory()  # every step allocates the same buffers (phygrasp.allocator)
     dev = pick_device(device)
     all_negatives = data
     data = data.with_negatives(cfg["negative_reasons"])
@@ -269,17 +271,16 @@ def train_bridge(
 
 
 @torch.no_grad()
-def pair_auc_by_group(
-    model: BridgeNet, inputs: DeviceInputs, data: BridgeData, indices: np.ndarray, batch_size: int
-) -> dict[str, float]:
+def pair_auc_by_group(model: BridgeNet, data: BridgeData, predictions: Iterable) -> dict[str, float]:
     """Mean within-instance AUC (a positive's symmetrised logit above a negative's, ties 1/2) of
     every labelled positive against the negatives of each NEGATIVE_GROUPS group (``all`` = every
-    negative), over the instances of ``indices`` that have both; nan where none has."""
+    negative), over the instances of ``predictions`` (``predict_points``' (batch, affordance,
+    embeddings) triples) that have both; nan where none has."""
     from phygrasp.grasps.labels import NEGATIVE_GROUPS
 
     groups = {"all": None, **NEGATIVE_GROUPS}
     aucs: dict[str, list[float]] = {g: [] for g in groups}
-    for batch, _, emb in predict_points(model, inputs, indices, batch_size):
+    for batch, _, emb in predictions:
         for row, k in enumerate(batch):
             pos = data.pos_pairs[data.pos_offsets[k] : data.pos_offsets[k + 1]]
             neg = data.neg_pairs[data.neg_offsets[k] : data.neg_offsets[k + 1]]
@@ -325,12 +326,17 @@ def final_metrics(
     with torch.no_grad():
         awl.sigma.copy_(last["awl.sigma"])
     val = evaluate(model, awl, inputs, data, indices, seed, cfg)
-    maps = [
-        aff.double().cpu().numpy()
-        for _, aff, _ in predict_points(model, inputs, indices, cfg["eval_batch_size"], embeddings=False)
-    ]
+    maps = []
+
+    def keeping_maps(predictions):  # one pass over the clouds gives the maps and the pair AUCs
+        for batch, aff, emb in predictions:
+            maps.append(aff.double().cpu().numpy())
+            yield batch, aff, emb
+
+    by_group = pair_auc_by_group(
+        model, data, keeping_maps(predict_points(model, inputs, indices, cfg["eval_batch_size"]))
+    )
     aff = affordance_metrics_batch(np.concatenate(maps), data.affordance[indices]) if maps else {}
-    by_group = pair_auc_by_group(model, inputs, data, indices, cfg["eval_batch_size"])
     return {
         "best_epoch": best["epoch"],
         "epochs": len(history),

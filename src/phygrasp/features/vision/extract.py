@@ -11,6 +11,7 @@ import numpy as np
 import pyarrow as pa
 import torch
 
+from phygrasp.allocator import retain_freed_memory
 from phygrasp.determinism import DeterministicTorch
 from phygrasp.features.vision.models import (
     build_model,
@@ -82,6 +83,7 @@ def extract_vision(
     in the frame of ``vision_meta``'s ``input_up_axis`` (the folder's recorded one, else ``cfg``'s).
     Deterministic: the point subsets are keyed on (seed, object_id)."""
     cfg = resolve_cfg(cfg)
+    retain_freed_memory()  # every pass allocates the same buffers (phygrasp.allocator)
     seg, cls, meta = load_vision(checkpoint_dir, cfg)
     ids, xyz, normals, _ = clouds_arrays(clouds)
     seg_ids = None

@@ -1,0 +1,38 @@
+"""The C heap of a process that runs a network step after step.
+
+glibc hands freed memory back to the kernel: buffers over its mmap threshold are unmapped on
+free, and a free top of the heap over its trim threshold is cut off. A training or inference
+loop allocates the same tensors at every step, so the next step's buffers come back as fresh
+pages that fault in and are zeroed one 4 KiB page at a time. ``retain_freed_memory`` keeps them
+instead. It changes where buffers live, never what is computed (torch aligns every buffer to 64
+bytes either way, so the kernels and the results are the same bit for bit).
+
+Measured by alternating runs with and without it on the default run's data, one thread: bridge
+training steps took 9 % and vision extraction 15 % less CPU, both bit-identical. Language features
+and labelling gained nothing. Vision pretraining gained ~10 % but its peak RSS rose by 15-35 MB,
+too close to the 2 GiB per-job limit of the default run, so it leaves the heap alone.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+
+# mallopt parameters (malloc.h)
+_M_TRIM_THRESHOLD = -1
+_M_MMAP_THRESHOLD = -3
+# glibc's largest mmap threshold on 64-bit (DEFAULT_MMAP_THRESHOLD_MAX): every buffer up to 32 MiB
+# comes from the heap; the trim threshold keeps up to 1 GiB of freed heap for the next step
+MMAP_THRESHOLD = 32 << 20
+TRIM_THRESHOLD = 1 << 30
+
+
+def retain_freed_memory() -> bool:
+    """For the rest of this process, keep freed C-heap memory for reuse (module doc). True when
+    glibc took both settings; False where there is no glibc ``mallopt`` (the heap is unchanged)."""
+    name = ctypes.util.find_library("c")
+    try:
+        mallopt = ctypes.CDLL(name).mallopt
+    except (OSError, AttributeError, TypeError):
+        return False
+    return bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
