@@ -18,7 +18,6 @@ too close to the 2 GiB per-job limit of the default run, so it leaves the heap a
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 
 # mallopt parameters (malloc.h)
 _M_TRIM_THRESHOLD = -1
@@ -32,9 +31,8 @@ TRIM_THRESHOLD = 1 << 30
 def retain_freed_memory() -> bool:
     """For the rest of this process, keep freed C-heap memory for reuse (module doc). True when
     glibc took both settings; False where there is no glibc ``mallopt`` (the heap is unchanged)."""
-    name = ctypes.util.find_library("c")
-    try:
-        mallopt = ctypes.CDLL(name).mallopt
-    except (OSError, AttributeError, TypeError):
+    try:  # the process's own symbols: no library search (find_library runs ldconfig in a subprocess)
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
         return False
     return bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
