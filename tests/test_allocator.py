@@ -1,3 +1,4 @@
+import os
 import subprocess
 import sys
 
@@ -42,3 +43,44 @@ def test_retained_memory_lets_training_steps_reuse_their_pages():
     default, retained = _faults("default"), _faults("retain")
     assert default > 20_000
     assert retained < default / 10
+
+
+# a process that imports what the pretraining job imports, then makes and frees five 64 MiB
+# buffers (pretraining's largest activations) and prints the pages they faulted in
+LARGE_BUFFERS = """
+import resource, sys
+import phygrasp.features.vision, phygrasp.workflow
+from phygrasp.allocator import huge_pages_for_large_tensors
+if sys.argv[1] == "huge":
+    assert huge_pages_for_large_tensors()
+import torch
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(5):
+    torch.zeros(16, 1024, 32, 32)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+"""
+
+
+def _transparent_huge_pages() -> str:
+    try:
+        text = open("/sys/kernel/mm/transparent_hugepage/enabled").read()
+    except OSError:
+        return "absent"
+    return text.split("[")[1].split("]")[0]
+
+
+@pytest.mark.skipif(_transparent_huge_pages() not in ("always", "madvise"), reason="the kernel offers no huge pages")
+def test_huge_pages_cut_the_faults_of_large_buffers():
+    env = {k: v for k, v in os.environ.items() if k != "THP_MEM_ALLOC_ENABLE"}
+
+    def faults(mode):
+        out = subprocess.run(
+            [sys.executable, "-c", LARGE_BUFFERS, mode], capture_output=True, text=True, check=True, env=env
+        )
+        return int(out.stdout.split()[-1])
+
+    # 5 x 16,384 pages of 4 KiB with torch's default (~82,000 here); with huge pages ~2,800 in all,
+    # which also shows that importing the job's modules made no tensor before the call
+    default, huge = faults("default"), faults("huge")
+    assert default > 4 * 16_384
+    assert huge < default / 10

@@ -14,6 +14,7 @@ import pyarrow as pa
 import torch
 import torch.nn.functional as F
 
+from phygrasp.allocator import huge_pages_for_large_tensors
 from phygrasp.determinism import DeterministicTorch
 from phygrasp.features._openpoints import AttrDict
 from phygrasp.features.vision.models import (
@@ -184,6 +185,7 @@ def pretrain_vision(
     category, split, part_names. Returns the metrics."""
     from safetensors.torch import save_file
 
+    huge_pages_for_large_tensors()  # its 64 MiB activations are mapped afresh at every step (phygrasp.allocator)
     cfg = resolve_cfg(cfg)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
