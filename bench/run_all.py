@@ -164,7 +164,7 @@ def paper_scale_projection(benchmarks: Path, paper_jobs: dict[str, int], analyse
         + "\n"
         + with_analyses
         + (
-            f"not projected: the run under {results} has no jobs of {', '.join(unmeasured)} to scale "
+            f"not projected: the run has no jobs of {', '.join(unmeasured)} to scale "
             "(switch the analyses on over it, configs/analyses.yaml).\n"
             if unmeasured
             else f"**{project(jobs, here, there, analyses_jobs).core_h_target.sum():,.1f}** core-h.\n"
