@@ -7,6 +7,7 @@ from phygrasp.grasps.forces import (
     ForceChecker,
     disturbance_gravities,
     explicit_solutions,
+    fragility_lower_bounds,
     grasp_maps,
     lower_bounds,
     squeeze_direction,
@@ -151,28 +152,80 @@ def test_fragility_at_the_grip_force(screen):
 
 
 def test_bounds_bracket_every_wrench_and_the_joint_squeeze_is_their_max():
-    """L_k <= s_k* <= U_k for each wrench alone (solved without screens), and the screened
-    K-wrench check returns s* = max_k s_k*: the decomposition of docs/force-model.md §5."""
+    """L_k <= s_k* <= U_k and T_k <= t_k* for each wrench alone (solved without screens), and the
+    screened K-wrench check returns s* = max_k s_k*: the decomposition of docs/force-model.md §5."""
     grip = Gripper(grip_force=1e4)  # nothing exceeds: every s* is computed
     gravities = disturbance_gravities(G0, 10)
     probs = random_problems(120, seed=2)
     joint = ForceChecker(grip, gravities)
     per_k = [ForceChecker(grip, g[None], screen=False) for g in gravities]
-    n_finite_u = 0
+    at_20 = [ForceChecker(Gripper(grip_force=20), g[None], screen=False) for g in gravities]
+    n_finite_u, n_t = 0, 0
     for p in probs:
-        c = {k: np.atleast_2d(p[k]) for k in ("p1", "n1", "p2", "n2", "axis", "mu")}
+        c = {k: np.atleast_2d(p[k]) for k in ("p1", "n1", "p2", "n2", "axis", "mu", "fmax")}
         G, axial = grasp_maps(c["p1"], c["n1"], c["p2"], c["n2"], p["com"], c["axis"])
         e = squeeze_direction(G, c["axis"])
         gamma = soft_finger_gamma(c["mu"], grip.contact_radius)
-        L = lower_bounds(e, c["mu"], gamma, c["p1"], p["com"], c["axis"], p["mass"] * gravities)[0]
-        U = explicit_solutions(G, axial, e, c["mu"], gamma, p["mass"] * gravities)[2][0]
+        forces = p["mass"] * gravities
+        L = lower_bounds(e, c["mu"], gamma, c["p1"], c["p2"], p["com"], c["axis"], forces)[0]
+        U = explicit_solutions(G, axial, e, c["mu"], gamma, forces)[2][0]
         s_k = np.array([check_one(ch, {**p, "fmax": np.full(2, 1e9)}).squeeze[0] for ch in per_k])
         assert np.all(np.isfinite(s_k))
         assert np.all(L <= s_k * (1 + 1e-6) + 1e-9)
         assert np.all(s_k <= U * (1 + 1e-6) + 1e-9)
         n_finite_u += np.isfinite(U).all()
         np.testing.assert_allclose(check_one(joint, {**p, "fmax": np.full(2, 1e9)}).squeeze[0], s_k.max(), rtol=1e-6)
+        T = fragility_lower_bounds(e, c["mu"], c["fmax"], c["axis"], forces, 20.0)[0]
+        for k, ch in enumerate(at_20):  # t_k* where the fragility SOCP ran (s_k* <= 20 N)
+            r = check_one(ch, p)
+            if r.code[0] in (CODE["feasible"], CODE["fragility_exceeded"]):
+                assert T[k] <= r.utilisation[0] * (1 + 1e-6)
+                n_t += 1
     assert n_finite_u > 0.9 * len(probs)
+    assert n_t > 100
+
+
+def test_bounds_are_exact_for_a_side_grasp_off_centre():
+    """Closing axis horizontal, COM below the jaw and dx along the axis from its midpoint: the
+    moment of m g about finger 1 needs finger 2 to lift m g (h + dx) / 2h (h the half width),
+    which friction gives at s = m g (h + dx) / (2 h mu); so the lower bound is s* itself, and
+    with the normals along the axis each finger presses F, so T = F / fmax."""
+    mu, m, h, dx, fmax = 0.4, 0.7, 0.03, 0.01, np.array([[25.0, 60.0]])
+    p1, n1, p2, n2, axis = side_pair(half_width=h)
+    com = np.array([dx, 0.0, -0.05])
+    forces = m * disturbance_gravities(G0, 0)
+    G, _ = grasp_maps(p1, n1, p2, n2, com, axis)
+    e = squeeze_direction(G, axis)
+    mus = np.full((1, 2), mu)
+    s_star = m * G0 * (h + dx) / (2 * h * mu)
+    L = lower_bounds(e, mus, soft_finger_gamma(mus, 0.01), p1, p2, com, axis, forces)
+    np.testing.assert_allclose(L, s_star, rtol=1e-12)
+    solved = check(
+        ForceChecker(Gripper(), disturbance_gravities(G0, 0), screen=False), side_pair(half_width=h), mu, 1e5, m, com
+    )
+    np.testing.assert_allclose(solved.squeeze, s_star, rtol=1e-6)
+    np.testing.assert_allclose(fragility_lower_bounds(e, mus, fmax, axis, forces, 20.0), 20 / 25, rtol=1e-12)
+
+
+def test_screens_leave_every_bit_of_a_call():
+    """Within one call (one instance's candidates) the screens only skip solves: the same codes
+    and bit-identical least squeezes as solving everything, since each call's solvers are built
+    from its first candidate whatever the screens leave to solve."""
+    probs = random_problems(300, seed=8)
+    stack = {k: stacked(probs, k) for k in ("p1", "n1", "p2", "n2", "axis", "mu", "fmax", "com")}
+    args = [stack[k] - stack["com"] if k in ("p1", "p2") else stack[k] for k in ("p1", "n1", "p2", "n2", "axis")]
+    gravities = disturbance_gravities(G0, 10)
+    for mass in (0.3, 1.0):
+        fast, full = (
+            ForceChecker(Gripper(grip_force=20), gravities, screen=screen).check(
+                *args, stack["mu"], stack["fmax"], mass, np.zeros(3)
+            )
+            for screen in (True, False)
+        )
+        feasible = fast.code == CODE["feasible"]
+        np.testing.assert_array_equal(fast.code, full.code)
+        np.testing.assert_array_equal(fast.squeeze[feasible], full.squeeze[feasible])
+        assert 0.1 < feasible.mean() < 0.9 and fast.n_solves < 0.3 * full.n_solves
 
 
 def test_screens_do_not_change_decisions():

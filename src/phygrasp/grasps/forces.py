@@ -15,17 +15,21 @@ form a half-line [s_k*, inf). Hence the joint problem over all K wrenches (one s
 distributions) separates: s* = max_k s_k* and t* = max_k t_k*, and each wrench is one small SOCP
 whose matrix is the same for every k (only b changes). Before any solve, three exact screens:
 
-- lower bounds L_k <= s_k* from necessary conditions (each finger's axial push is non-negative;
-  the force across the axis and the moment about it must come from the cones and torsion):
-  max_k L_k > F proves grip_force_exceeded, L_k = inf proves force_infeasible;
+- lower bounds L_k <= s_k* from necessary conditions (the squeeze fixes both fingers' axial
+  pushes, s -+ a·(m g) / 2, which caps each normal force; the force across the axis, the moment
+  about it and the moment across it about either contact must come from what those normal
+  forces can carry): max_k L_k > F proves grip_force_exceeded, L_k = inf proves force_infeasible;
 - a verified explicit solution: the least-norm equilibrium x_p,k plus the squeeze F e is checked
   against every cone, torsion and fragility constraint; if it holds for all k the candidate is
   feasible (the upper bound U_k <= F it implies is also kept, to skip solves when computing s*);
-- at the fragility step, the clarabel solutions x_k* at s_k* plus (F - s_k*) e bound t* from above.
+- at the fragility step, the clarabel solutions x_k* at s_k* plus (F - s_k*) e bound t* from above,
+  and the pushes at F bound it from below (a normal force at least push / (c + mu sin)): above 1
+  proves fragility_exceeded.
 
 Everything else is decided by clarabel's STATUS: Solved/AlmostSolved -> a value,
 (Almost)PrimalInfeasible -> no squeeze exists, anything else -> solver_failure. The screens only
-skip solves whose outcome they prove; ``screen=False`` runs every solve (used to test that).
+skip solves whose outcome they prove, and each call's solvers are built from its first candidate,
+so ``screen=False`` (every solve run) gives the same codes and the same bits of s*.
 The exact least squeeze s* (for the margin F / s*) of screened positives is computed on demand
 with ``fill_squeeze``, for the pairs that are kept.
 """
@@ -128,30 +132,64 @@ def squeeze_direction(G, axis) -> np.ndarray:
     return e
 
 
-def lower_bounds(e, mu, gamma, p1, com, axis, forces) -> np.ndarray:
-    """Necessary lower bounds L (M, K) on s_k* for external forces ``forces`` (K, 3) at the COM.
+def lower_bounds(e, mu, gamma, p1, p2, com, axis, forces) -> np.ndarray:
+    """Necessary lower bounds L (M, K) on s_k* for external forces ``forces`` (K, 3) at the COM
+    (docs/force-model.md §5, screen 1).
 
-    With c_i = cos of the angle between the axis and contact i's inward normal, a contact force in
-    the cone pushes along the axis at least ``ea_i fn_i`` (ea = c - mu sin) and across it at most
-    ``h_i fn_i`` (h = sin + mu c), and its torsion has at most ``gamma_i c_i fn_i`` about the axis.
-    Since 2 s >= ea_1 fn_1 + ea_2 fn_2 and both fingers' pushes are non-negative:
-    s >= m |a·g| / 2, s >= |force across a| / 2 * min_i ea_i / h_i, s >= |moment about the
-    line p1p2| / 2 * min_i ea_i / (gamma_i c_i). inf means no finite squeeze exists."""
+    The squeeze fixes both pushes along the closing directions: push_1 = s - q and push_2 = s + q
+    with q = a·(m g) / 2, both non-negative, so s >= |q|. With c_i the cosine between the axis and
+    contact i's inward normal, a cone force pushes at least ``ea_i fn_i`` (ea = c - mu sin), so
+    fn_i <= push_i / ea_i where ea_i > 0, and what the normal forces can carry bounds s: each load
+    below needs |load| <= k_1 fn_1 + k_2 fn_2 <= k_1 (s - q) / ea_1 + k_2 (s + q) / ea_2, linear
+    in s. The loads: the force across the axis (k_i = h_i = sin + mu c, a cone force's most
+    across it); the moment about the axis (k_i = gamma_i c_i: only torsion has one, forces on
+    the line p1p2 have none); and the moment across the axis about either contact (the other
+    contact's across force times the width w, plus both torsions' share: k = w h + gamma sin for
+    the other contact, gamma sin for this one). inf means no finite squeeze exists."""
     c = e[:, [0, 4]]
     sn = np.sqrt(np.clip(1.0 - c**2, 0.0, None))
-    ea = np.clip(c - mu * sn, 0.0, None)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r_force = np.where(ea > 0, ea / (sn + mu * c), 0.0).min(1)
-        r_torque = np.where(ea > 0, ea / (gamma * c), 0.0).min(1)
-    along = forces @ axis.T  # (K, M)
-    across = np.sqrt(np.clip((forces**2).sum(1)[:, None] - along**2, 0.0, None))
-    moment = np.einsum("mj,kmj->km", axis, np.cross((com - p1)[None], forces[:, None, :]))
+    ea = c - mu * sn
+    bounded = (ea > 0).all(1)  # else a normal force can grow without pushing: no bound from the loads
+    inv_ea = np.where(ea > 0, 1.0 / np.where(ea > 0, ea, 1.0), 0.0)
+    h = sn + mu * c
+    d = p2 - p1
+    w = np.linalg.norm(d, axis=1)
+    q = 0.5 * (forces @ axis.T)  # (K, M)
     scale = np.linalg.norm(forces, axis=1)[:, None]
-    lever = np.linalg.norm(com - p1, axis=1)[None]
-    with np.errstate(invalid="ignore"):
-        lf = np.where(across > RES_TOL * scale, 0.5 * across * r_force, 0.0)
-        lt = np.where(np.abs(moment) > RES_TOL * scale * lever, 0.5 * np.abs(moment) * r_torque, 0.0)
-    return np.maximum(0.5 * np.abs(along), np.maximum(lf, lt)).T
+    across = np.sqrt(np.clip((forces**2).sum(1)[:, None] - (2 * q) ** 2, 0.0, None))
+    m1 = np.cross((com - p1)[None], forces[:, None, :])  # (K, M, 3) moments about p1 and p2
+    m2 = m1 - np.cross(d[None], forces[:, None, :])
+    about_axis = np.einsum("mj,kmj->km", axis, m1)
+
+    def perp(m):
+        return np.linalg.norm(m - np.einsum("kmj,mj->km", m, axis)[..., None] * axis[None], axis=2)
+
+    lever = (np.linalg.norm(com - p1, axis=1) + w)[None]
+    loads = [  # (|load|, k_1, k_2, the load's rounding scale)
+        (across, h[:, 0], h[:, 1], scale),
+        (np.abs(about_axis), gamma[:, 0] * c[:, 0], gamma[:, 1] * c[:, 1], scale * lever),
+        (perp(m1), gamma[:, 0] * sn[:, 0], w * h[:, 1] + gamma[:, 1] * sn[:, 1], scale * lever),
+        (perp(m2), w * h[:, 0] + gamma[:, 0] * sn[:, 0], gamma[:, 1] * sn[:, 1], scale * lever),
+    ]
+    L = np.abs(q)
+    for load, k1, k2, tiny in loads:
+        r1, r2 = k1 * inv_ea[:, 0], k2 * inv_ea[:, 1]
+        den = r1 + r2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.where(den > 0, (load - q * (r2 - r1)) / den, np.inf)
+        L = np.maximum(L, np.where(bounded & (load > RES_TOL * tiny), s, 0.0))
+    return L.T
+
+
+def fragility_lower_bounds(e, mu, fmax, axis, forces, grip_force: float) -> np.ndarray:
+    """Necessary lower bounds (M, K) on t_k*: at the squeeze F the pushes are F - q and F + q
+    (see ``lower_bounds``) and a cone force pushes at most (c_i + mu_i sin_i) fn_i, so
+    fn_i / fmax_i >= push_i / ((c_i + mu_i sin_i) fmax_i)."""
+    c = e[:, [0, 4]]
+    reach = c + mu * np.sqrt(np.clip(1.0 - c**2, 0.0, None))
+    q = 0.5 * (forces @ axis.T)
+    push = np.stack([grip_force - q, grip_force + q], axis=-1)  # (K, M, 2)
+    return (push / (reach * fmax)[None]).max(-1).T
 
 
 def explicit_solutions(G, axial, e, mu, gamma, forces):
@@ -213,16 +251,20 @@ class _Problem:
     solver: object = None
     rebuilt: int = 0
 
+    def build(self, values, b, settings):
+        """A fresh solver from constraint data ``values`` (in pattern order) and ``b``."""
+        n = self.shape[1]
+        q = np.zeros(n)
+        q[0] = 1.0
+        indptr = np.r_[0, np.cumsum(np.bincount(self.cols, minlength=n))]
+        A = sp.csc_matrix((values, self.rows, indptr), shape=self.shape)
+        self.solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, A, b, self.cones, settings)
+        self.rebuilt += 1
+
     def load(self, values, b, settings):
-        """Put constraint data ``values`` (in pattern order) and ``b`` into the solver."""
+        """Put constraint data ``values`` and ``b`` into the solver (built from them if there is none)."""
         if self.solver is None or not self.solver.is_data_update_allowed():
-            n = self.shape[1]
-            q = np.zeros(n)
-            q[0] = 1.0
-            indptr = np.r_[0, np.cumsum(np.bincount(self.cols, minlength=n))]
-            A = sp.csc_matrix((values, self.rows, indptr), shape=self.shape)
-            self.solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, A, b, self.cones, settings)
-            self.rebuilt += 1
+            self.build(values, b, settings)
         else:
             self.solver.update(A=values, b=b)
 
@@ -232,7 +274,8 @@ class ForceResult:
     """Per candidate: reason ``code`` (GRASP_REASONS index), least squeeze ``squeeze`` s* (N; NaN where
     not computed: failures, and screened candidates until ``fill_squeeze``) and ``utilisation``
     (t* where the fragility SOCP ran, else the peak normal-force / limit ratio of the solution that
-    certified the decision, an upper bound on t*); plus solver totals and per-call data."""
+    certified the decision, an upper bound on t*, or for a fragility failure proven without a solve
+    the lower bound that proved it); plus solver totals and per-call data."""
 
     code: np.ndarray
     squeeze: np.ndarray
@@ -301,11 +344,6 @@ class ForceChecker:
             squeeze=np.full(M, np.nan),
             utilisation=np.full(M, np.nan),
         )
-        for prob in self.problems.values():
-            # clarabel keeps the equilibration of the data it was built with across updates, so
-            # a solver shared between calls would make results depend on what was solved before;
-            # one build per call (= per instance) keeps every instance's labels order-independent
-            prob.solver = None
         F, K = self.gripper.grip_force, self.K
         p1, n1, p2, n2, axis = (np.asarray(a, dtype=np.float64) for a in (p1, n1, p2, n2, axis))
         mu = np.asarray(mu, dtype=np.float64)
@@ -323,7 +361,8 @@ class ForceChecker:
         gamma = self.gripper.torsion_coefficient(mu)
         G, axial = grasp_maps(p1[idx], n1[idx], p2[idx], n2[idx], com, axis[idx])
         e = squeeze_direction(G, axis[idx])
-        L = lower_bounds(e, mu, gamma, p1[idx], com, axis[idx], forces)
+        L = lower_bounds(e, mu, gamma, p1[idx], p2[idx], com, axis[idx], forces)
+        t_low = fragility_lower_bounds(e, mu, fmax, axis[idx], forces, F).max(1)
         xp, xp_ok, U = explicit_solutions(G, axial, e, mu, gamma, forces)
         # at the grip force: explicit solutions that hold, and the peak fn / fmax they give
         hold_F = xp_ok & feasible_at(xp, e[:, None], F, mu[:, None], gamma[:, None])
@@ -348,6 +387,13 @@ class ForceChecker:
             fmax=fmax,
         )
         res._data = data
+        for prob, values, b in ((sq, data["sq"], b_sq), (fr, data["fr"], b_fr)):
+            # clarabel keeps the equilibration of the data a solver was built with across updates:
+            # building each call's solvers from its first candidate makes every solve's bits
+            # independent of what was solved before, in this call (the screens decide that) or earlier
+            prob.solver = None
+            if len(idx):
+                prob.build(values[0], b[0], self.settings)
 
         n = len(idx)
         code = np.full(n, CODE["solver_failure"], dtype=np.int16)
@@ -386,6 +432,10 @@ class ForceChecker:
         for j in np.flatnonzero(state == 1):  # fragility at the grip force
             if self.screen and t_bound[j].max() <= 1 + REL_TOL:
                 code[j], util[j] = CODE["feasible"], t_bound[j].max()
+                res.n_screened += 1
+                continue
+            if self.screen and t_low[j] > 1 + 2 * REL_TOL:
+                code[j], util[j] = CODE["fragility_exceeded"], t_low[j]
                 res.n_screened += 1
                 continue
             t_max = 0.0
