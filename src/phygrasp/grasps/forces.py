@@ -132,6 +132,13 @@ def squeeze_direction(G, axis) -> np.ndarray:
     return e
 
 
+def _axis_angles_and_pushes(e, axis, forces):
+    """Cosine c (M, 2) and sine (M, 2) of the angle between the closing axis and each contact's
+    inward normal, and q (K, M) = a·(m g) / 2: at squeeze s the fingers push s - q and s + q (§4)."""
+    c = e[:, [0, 4]]
+    return c, np.sqrt(np.clip(1.0 - c**2, 0.0, None)), 0.5 * (forces @ axis.T)
+
+
 def lower_bounds(e, mu, gamma, p1, p2, com, axis, forces) -> np.ndarray:
     """Necessary lower bounds L (M, K) on s_k* for external forces ``forces`` (K, 3) at the COM
     (docs/force-model.md §5, screen 1).
@@ -146,15 +153,13 @@ def lower_bounds(e, mu, gamma, p1, p2, com, axis, forces) -> np.ndarray:
     the line p1p2 have none); and the moment across the axis about either contact (the other
     contact's across force times the width w, plus both torsions' share: k = w h + gamma sin for
     the other contact, gamma sin for this one). inf means no finite squeeze exists."""
-    c = e[:, [0, 4]]
-    sn = np.sqrt(np.clip(1.0 - c**2, 0.0, None))
+    c, sn, q = _axis_angles_and_pushes(e, axis, forces)
     ea = c - mu * sn
     bounded = (ea > 0).all(1)  # else a normal force can grow without pushing: no bound from the loads
-    inv_ea = np.where(ea > 0, 1.0 / np.where(ea > 0, ea, 1.0), 0.0)
+    inv_ea = 1.0 / np.where(ea > 0, ea, 1.0)  # only read where bounded
     h = sn + mu * c
     d = p2 - p1
     w = np.linalg.norm(d, axis=1)
-    q = 0.5 * (forces @ axis.T)  # (K, M)
     scale = np.linalg.norm(forces, axis=1)[:, None]
     across = np.sqrt(np.clip((forces**2).sum(1)[:, None] - (2 * q) ** 2, 0.0, None))
     m1 = np.cross((com - p1)[None], forces[:, None, :])  # (K, M, 3) moments about p1 and p2
@@ -185,9 +190,8 @@ def fragility_lower_bounds(e, mu, fmax, axis, forces, grip_force: float) -> np.n
     """Necessary lower bounds (M, K) on t_k*: at the squeeze F the pushes are F - q and F + q
     (see ``lower_bounds``) and a cone force pushes at most (c_i + mu_i sin_i) fn_i, so
     fn_i / fmax_i >= push_i / ((c_i + mu_i sin_i) fmax_i)."""
-    c = e[:, [0, 4]]
-    reach = c + mu * np.sqrt(np.clip(1.0 - c**2, 0.0, None))
-    q = 0.5 * (forces @ axis.T)
+    c, sn, q = _axis_angles_and_pushes(e, axis, forces)
+    reach = c + mu * sn
     push = np.stack([grip_force - q, grip_force + q], axis=-1)  # (K, M, 2)
     return (push / (reach * fmax)[None]).max(-1).T
 
