@@ -21,8 +21,12 @@ divided by its sum (a map that sums to 0 becomes uniform).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # the tables below import pandas themselves: training reads only the metrics
+    import pandas as pd
 
 EPS = 1e-12
 FIXATION_THRESHOLD = 0.5
@@ -87,6 +91,8 @@ def affordance_metrics_batch(pred: np.ndarray, gt: np.ndarray) -> dict[str, np.n
 
 def per_instance_table(method: str, instance_ids: list[str], pred: np.ndarray, gt: np.ndarray) -> pd.DataFrame:
     """One row per instance: method, instance_id, kld, sim, auc_judd."""
+    import pandas as pd
+
     m = affordance_metrics_batch(pred, gt)
     return pd.DataFrame({"method": method, "instance_id": list(instance_ids), **m})
 
@@ -106,6 +112,8 @@ def scored_maps(method: str, pred, gt) -> pd.DataFrame:
 def summarise(per_instance: pd.DataFrame, hard_ids) -> pd.DataFrame:
     """Table II: per method, the mean of each metric over all given (test) instances ("test") and
     over those in ``hard_ids`` ("hard"), with the instance count n (nan-valued AUCs skipped)."""
+    import pandas as pd
+
     hard = set(hard_ids)
     sets = {"test": per_instance, "hard": per_instance[per_instance["instance_id"].isin(hard)]}
     rows = []

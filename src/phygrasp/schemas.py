@@ -355,3 +355,10 @@ def read_tables(paths, schema: pa.Schema, columns=None, keep_ids=None, id_column
         tables.append(table)
     table = pa.concat_tables(tables) if tables else schema.empty_table()
     return table.select(columns) if columns else table
+
+
+def merge_shards(paths, out, schema: pa.Schema, sort_key: str) -> int:
+    """Concatenate shard files of one schema into ``out``, sorted by ``sort_key``; returns the row count."""
+    merged = read_tables(paths, schema).sort_by(sort_key)
+    write_table(merged, out, schema)
+    return merged.num_rows

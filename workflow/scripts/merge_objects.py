@@ -1,5 +1,4 @@
-from phygrasp.objects.catalog import merge_shards
-from phygrasp.schemas import OBJECTS, REJECTS
+from phygrasp.schemas import OBJECTS, REJECTS, merge_shards
 from phygrasp.workflow import job
 
 smk = snakemake  # noqa: F821

@@ -8,7 +8,15 @@ force), and affordance maps. The model is written down in docs/force-model.md.
     render_affordance_maps(grasps, clouds, out_dir, ...)                     -> PNG paths
 """
 
-from phygrasp.grasps.figures import render_affordance_maps
-from phygrasp.grasps.labels import DEFAULT_PARAMS, label_instances, sample_clouds
+from phygrasp.lazy import lazy_exports
 
 __all__ = ["DEFAULT_PARAMS", "label_instances", "render_affordance_maps", "sample_clouds"]
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "render_affordance_maps": "figures",
+        "DEFAULT_PARAMS": "labels",
+        "label_instances": "labels",
+        "sample_clouds": "labels",
+    },
+)

@@ -12,8 +12,9 @@ default). Modules: paragraph (input text), prompts (every prompt), rules (offlin
 backends / llm / openai_client (LLMs) and reply (what they return), cache (reply cache), splits, judge.
 """
 
-from phygrasp.language.judge import judge_hard_set
-from phygrasp.language.splits import split_instances
-from phygrasp.language.summary import summarise_instances
+from phygrasp.lazy import lazy_exports
 
 __all__ = ["judge_hard_set", "split_instances", "summarise_instances"]
+__getattr__, __dir__ = lazy_exports(
+    __name__, {"judge_hard_set": "judge", "split_instances": "splits", "summarise_instances": "summary"}
+)

@@ -5,8 +5,9 @@ train.train_bridge(...)                 a trained model folder
 inference.predict_pairs(...)            ranked pairs and affordance maps
 """
 
-from phygrasp.network.data import BridgeData
-from phygrasp.network.inference import predict_pairs
-from phygrasp.network.train import train_bridge
+from phygrasp.lazy import lazy_exports
 
 __all__ = ["BridgeData", "predict_pairs", "train_bridge"]
+__getattr__, __dir__ = lazy_exports(
+    __name__, {"BridgeData": "data", "predict_pairs": "inference", "train_bridge": "train"}
+)

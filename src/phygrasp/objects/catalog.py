@@ -178,12 +178,3 @@ def read_shard(
     write_table(table, out_table, OBJECTS)
     write_table(rejects, out_rejects, REJECTS)
     return {"objects": table.num_rows, "rejects": rejects.num_rows, "listed": len(ids)}
-
-
-def merge_shards(tables: list[Path], out: Path, schema: pa.Schema, sort_key: str) -> int:
-    """Concatenate shard tables into one, sorted by ``sort_key``; returns the row count."""
-    from phygrasp.schemas import read_tables, write_table
-
-    merged = read_tables(tables, schema).sort_by(sort_key)
-    write_table(merged, out, schema)
-    return merged.num_rows

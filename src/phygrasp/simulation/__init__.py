@@ -6,6 +6,7 @@ gripper_sim.build_gripper(...)    force-limited, gear-coupled two-pad gripper on
 trial.simulate_pairs(...)         the entry point: one result dict per contact pair
 """
 
-from phygrasp.simulation.trial import simulate_pairs
+from phygrasp.lazy import lazy_exports
 
 __all__ = ["simulate_pairs"]
+__getattr__, __dir__ = lazy_exports(__name__, {"simulate_pairs": "trial"})

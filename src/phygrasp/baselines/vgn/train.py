@@ -28,7 +28,6 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import torch
 from scipy import ndimage
-from sklearn.metrics import roc_auc_score
 
 from phygrasp.baselines.vgn.network import VGNNet, grasp_frames, quaternions, vgn_loss
 from phygrasp.baselines.vgn.tsdf import Volume
@@ -136,6 +135,8 @@ def _batch(volumes, ids, samples, members):
 
 def evaluate(model: VGNNet, volumes, ids, samples, cfg) -> dict[str, float]:
     """Loss, accuracy (quality > 0.5) and quality AUC (positives vs negatives) on ``samples``."""
+    from sklearn.metrics import roc_auc_score  # here: predict_vgn imports this module and never evaluates
+
     model.eval()
     losses, scores, labels = [], [], []
     with torch.no_grad():
