@@ -13,14 +13,8 @@ import phygrasp.network
 def loaded_after(code: str, modules: tuple[str, ...]) -> list[str]:
     """Which of ``modules`` a fresh interpreter has imported after running ``code``."""
     probe = f"import sys\n{code}\nprint(','.join(m for m in {modules!r} if m in sys.modules))"
-    return list(
-        filter(
-            None,
-            subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
-            .stdout.strip()
-            .split(","),
-        )
-    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip()
+    return out.split(",") if out else []
 
 
 def test_training_and_table_merges_import_no_labeller_nor_meshes():

@@ -10,8 +10,7 @@ force), and affordance maps. The model is written down in docs/force-model.md.
 
 from phygrasp.lazy import lazy_exports
 
-__all__ = ["DEFAULT_PARAMS", "label_instances", "render_affordance_maps", "sample_clouds"]
-__getattr__, __dir__ = lazy_exports(
+__getattr__, __dir__, __all__ = lazy_exports(
     __name__,
     {
         "render_affordance_maps": "figures",

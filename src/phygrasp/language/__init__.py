@@ -14,7 +14,6 @@ backends / llm / openai_client (LLMs) and reply (what they return), cache (reply
 
 from phygrasp.lazy import lazy_exports
 
-__all__ = ["judge_hard_set", "split_instances", "summarise_instances"]
-__getattr__, __dir__ = lazy_exports(
+__getattr__, __dir__, __all__ = lazy_exports(
     __name__, {"judge_hard_set": "judge", "split_instances": "splits", "summarise_instances": "summary"}
 )

@@ -7,7 +7,6 @@ inference.predict_pairs(...)            ranked pairs and affordance maps
 
 from phygrasp.lazy import lazy_exports
 
-__all__ = ["BridgeData", "predict_pairs", "train_bridge"]
-__getattr__, __dir__ = lazy_exports(
+__getattr__, __dir__, __all__ = lazy_exports(
     __name__, {"BridgeData": "data", "predict_pairs": "inference", "train_bridge": "train"}
 )

@@ -15,16 +15,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    import trimesh
+import trimesh
 
 
 def load_parts(objects_dir, row) -> list[trimesh.Trimesh]:
     """The part meshes of one object (a row of ``objects.parquet`` as a mapping), in metres, z-up."""
-    import trimesh  # here: the package's table jobs (mesh_base) need no meshes
-
     base = Path(objects_dir)
     return [trimesh.load_mesh(base / rel, process=False) for rel in row["part_mesh_paths"]]
 

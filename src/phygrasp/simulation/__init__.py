@@ -8,5 +8,4 @@ trial.simulate_pairs(...)         the entry point: one result dict per contact p
 
 from phygrasp.lazy import lazy_exports
 
-__all__ = ["simulate_pairs"]
-__getattr__, __dir__ = lazy_exports(__name__, {"simulate_pairs": "trial"})
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {"simulate_pairs": "trial"})
