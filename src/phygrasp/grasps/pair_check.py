@@ -51,7 +51,10 @@ class CloudPairCheck:
         self.cos = float(np.cos(np.deg2rad(antipodal_deg)))
         self.tree = cKDTree(self.xyz)
         r = gripper.contact_radius
-        clearance, _ = self.tree.query(self.xyz + r * self.normals)
+        # the nearest cloud point to each pad centre other than the one it touches (that one lies
+        # exactly r away, so it would refuse every contact under a negative tolerance)
+        distance, index = self.tree.query(self.xyz + r * self.normals, k=2)
+        clearance = np.where(index[:, 0] == np.arange(len(self.xyz)), distance[:, 1], distance[:, 0])
         self.pad_clear = clearance >= r - pad_tolerance  # (P,) a pad fits at each cloud point
 
     def nearest(self, points: np.ndarray) -> np.ndarray:
