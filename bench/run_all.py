@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/run_all.py [--ci] [--out bench/RESULTS.md]
 
-Runs bench_force_check, bench_simulation, bench_features, bench_training and bench_tracking at modest sizes (one
+Runs bench_force_check, bench_simulation, bench_features, bench_training, bench_tracking and bench_allocator at modest sizes (one
 after the other, so they do not compete for the cores), times `snakemake -n` on
 configs/paper-scale.yaml, and with --ci the whole workflow on tests/ten_objects.yaml in a temporary
 folder (minutes). Writes the rates as markdown, then the whole paper-scale DAG
@@ -101,6 +101,10 @@ def training() -> dict:
 
 def tracking() -> dict:
     return json.loads(bench("bench_tracking.py", "--repeats", "5").strip().splitlines()[-1])
+
+
+def allocator() -> dict:
+    return json.loads(bench("bench_allocator.py", "--repeats", "3").strip().splitlines()[-1])
 
 
 def snakemake(workdir: Path, *args: str) -> tuple[str, float]:
@@ -233,6 +237,17 @@ def table(
             f"{m['track']['spool_cpu_s_per_job']:.3f} / {m['track']['store_cpu_s_per_job']:.2f}",
             f"{m['track']['ratio']:.0f}x: jobs write records, the invocation writes them into the store",
         ),
+        (
+            "page faults of 20 training steps: glibc's heap / retained (phygrasp.allocator)",
+            f"{m['alloc']['steps']['default']['faults']:.0f} / {m['alloc']['steps']['retain']['faults']:.0f}",
+            f"{m['alloc']['steps_fault_ratio']:.0f}x fewer faults, {m['alloc']['steps_cpu_ratio']:.2f}x less CPU",
+        ),
+        (
+            "page faults of five 64 MiB buffers: 4 KiB pages / huge pages",
+            f"{m['alloc']['large']['default']['faults']:.0f} / {m['alloc']['large']['huge']['faults']:.0f}",
+            f"{m['alloc']['large_fault_ratio']:.0f}x fewer faults, {m['alloc']['large_cpu_ratio']:.2f}x less CPU; "
+            f"transparent_hugepage: {m['alloc']['transparent_hugepage']}",
+        ),
         (f"snakemake -n on paper scale ({shards} shards), s", f"{dag_s:.1f}", "target <= 15 s"),
         (
             "CI subset end to end (tests/ten_objects.yaml, 2 cores), s",
@@ -269,7 +284,14 @@ def main() -> None:
         help="benchmark files of a finished default run (its tables beside them: peak RSS, projection, time profile)",
     )
     args = ap.parse_args()
-    m = {"fc": force_check(), "sim": simulation(), "feat": features(), "train": training(), "track": tracking()}
+    m = {
+        "fc": force_check(),
+        "sim": simulation(),
+        "feat": features(),
+        "train": training(),
+        "track": tracking(),
+        "alloc": allocator(),
+    }
     with tempfile.TemporaryDirectory() as tmp:
         dry_run, dag_s = snakemake(Path(tmp) / "dag", "-n", "--configfile", str(PAPER))
         analyses_run = snakemake(Path(tmp) / "dag-analyses", "-n", "--configfile", str(PAPER), str(ANALYSES))[0]

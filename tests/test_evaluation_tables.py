@@ -182,3 +182,55 @@ def test_trial_outcomes_share_every_code_over_the_general_set_and_a_subset(tmp_p
     bad = trials.set_column(trials.schema.get_field_index("reason"), "reason", pa.array(["exploded"] * len(reasons)))
     with pytest.raises(ValueError, match="exploded"):
         outcomes.outcome_table({"m": bad}, ["a"], ["m"])
+
+
+def test_wilson_edges_match_the_closed_form():
+    z2 = tables.Z95**2
+    assert tables.Z95 == pytest.approx(1.959964, abs=1e-6)  # the two-sided 95% normal quantile
+    for n in (1, 3, 5, 20):
+        # p = 0: [0, z^2 / (n + z^2)]; p = 1: [n / (n + z^2), 1]
+        lo, hi = tables.wilson(0, n)
+        assert float(lo) == pytest.approx(0.0, abs=1e-12) and float(hi) == pytest.approx(z2 / (n + z2), rel=1e-12)
+        lo, hi = tables.wilson(n, n)
+        assert float(lo) == pytest.approx(n / (n + z2), rel=1e-12) and float(hi) == pytest.approx(1.0, abs=1e-12)
+    # n = 1: [0, .79345] and [.20655, 1]; n = 3: 1/3 -> [.06149, .79234], 2/3 -> [.20766, .93851]
+    assert float(tables.wilson(0, 1)[1]) == pytest.approx(0.79345, abs=5e-6)
+    assert float(tables.wilson(1, 1)[0]) == pytest.approx(0.20655, abs=5e-6)
+    lo, hi = tables.wilson(np.array([1, 2]), np.array([3, 3]))
+    assert lo == pytest.approx([0.061492, 0.207660], abs=5e-7) and hi == pytest.approx([0.792340, 0.938508], abs=5e-7)
+    # against (k + z^2/2 -+ z sqrt(k (n - k) / n + z^2 / 4)) / (n + z^2) on every k of a small n
+    k, n = np.arange(8), 7
+    centre, half = k + z2 / 2, tables.Z95 * np.sqrt(k * (n - k) / n + z2 / 4)
+    lo, hi = tables.wilson(k, np.full(8, n))
+    assert lo == pytest.approx((centre - half) / (n + z2), abs=1e-12)
+    assert hi == pytest.approx((centre + half) / (n + z2), abs=1e-12)
+    assert np.allclose(lo + hi[::-1], 1.0)  # symmetric in k <-> n - k
+
+
+def test_top_k_counts_any_success_among_the_first_k_ranks_only():
+    t = trials_of(
+        {
+            "at_k": "00001",  # success at rank 4, the 5th trial: counts for k = 5, not k = 4
+            "after_k": "000001",  # success at rank 5, the 6th trial: never counts for k = 5
+            "short_hit": "01",  # 2 trials, fewer than k, one success
+            "short_miss": "00",  # 2 trials, no success
+            "first": "1",  # top-1 success
+            "late_only": "0000000001",
+        }
+    )
+    ids = ["at_k", "after_k", "short_hit", "short_miss", "first", "late_only", "no_trials"]
+    assert tables.instance_success(t, ids, 5).tolist() == [True, False, True, False, True, False, False]
+    assert tables.instance_success(t, ids, 4).tolist() == [False, False, True, False, True, False, False]
+    assert tables.instance_success(t, ids, 6).tolist() == [True, True, True, False, True, False, False]
+    assert tables.instance_success(t, ids, 1).tolist() == [False, False, False, False, True, False, False]
+    # the rows' order does not matter, only their rank
+    shuffled = t.take(np.random.default_rng(0).permutation(t.num_rows))
+    assert tables.instance_success(shuffled, ids, 5).tolist() == tables.instance_success(t, ids, 5).tolist()
+    # trials of instances outside the set are ignored; the rate is over the set: 3 of 7 at k = 5
+    r = tables.rate(t, ids, 5)
+    lo, hi = tables.wilson(3, 7)
+    assert (r["k"], r["n"]) == (3, 7) and r["rate"] == pytest.approx(300 / 7)
+    assert (r["lo"], r["hi"]) == pytest.approx((100 * float(lo), 100 * float(hi)))
+    assert tables.rate(t, ["short_miss"], 5)["rate"] == 0.0 and tables.rate(t, ["first"], 1)["rate"] == 100.0
+    empty = tables.rate(t, [], 5)
+    assert (empty["k"], empty["n"]) == (0, 0) and np.isnan([empty["rate"], empty["lo"], empty["hi"]]).all()

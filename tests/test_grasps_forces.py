@@ -151,6 +151,48 @@ def test_fragility_at_the_grip_force(screen):
     np.testing.assert_allclose(r.utilisation, (20 + G0 * 0.5 / 2) / 21, rtol=1e-5)
 
 
+@pytest.mark.parametrize("mu", [(0.4, 0.4), (0.8, 0.4), (0.4, 0.8)], ids=["equal", "weaker2", "weaker1"])
+@pytest.mark.parametrize("screen", [True, False])
+def test_grip_force_decides_at_the_least_squeeze_from_both_sides(screen, mu):
+    """Side grasp through the COM, gravity alone, normals on the axis: both normal forces are s,
+    the moment balance about the COM gives each contact half the weight across the axis, so the
+    weaker contact decides, s* = m g / (2 min(mu1, mu2)). A grip force 2 % above s* is feasible,
+    2 % below is grip_force_exceeded. Screened, the lower bound from the weight's moment about
+    one contact (the other's friction times the width) is s* itself and proves the 0.98 cases
+    without a solve, and the explicit solution at F certifies the 1.02 cases; unscreened, the
+    squeeze SOCP decides."""
+    mass = 0.6
+    s_star = mass * G0 / (2 * min(mu))  # 7.36 N or 3.68 N
+
+    def decide(factor):
+        checker = ForceChecker(Gripper(grip_force=factor * s_star), disturbance_gravities(G0, 0), screen=screen)
+        return check(checker, side_pair(), mu, 1e5, mass)
+
+    above, below = decide(1.02), decide(0.98)
+    assert [GRASP_REASONS[above.code[0]], GRASP_REASONS[below.code[0]]] == ["feasible", "grip_force_exceeded"]
+    np.testing.assert_allclose(above.squeeze, s_star, rtol=1e-6)
+
+
+@pytest.mark.parametrize("fragile", [0, 1])
+@pytest.mark.parametrize("screen", [True, False])
+def test_fragility_decides_at_each_contacts_normal_force_from_both_sides(screen, fragile):
+    """Gravity tilted by +-30 deg along the axis (normals on it): at the squeeze F the actuator and
+    the axial force balance fix the normal forces, fn = F -+ m g sin 30 / 2, so each contact in
+    turn presses F + m g / 4 = 22.45 N (F = 20 N, 1 kg; the least squeeze, 7.8 N, is below F).
+    The fragile contact's limit 2 % above that is feasible, 2 % below is fragility_exceeded; the
+    other contact is unbreakable."""
+    F, mass, mu = 20.0, 1.0, 0.8
+    peak = F + mass * G0 * np.sin(np.radians(30)) / 2
+    checker = ForceChecker(Gripper(grip_force=F), disturbance_gravities(G0, 30), screen=screen)
+    results = []
+    for factor in (1.02, 0.98):
+        fmax = np.full(2, 1e5)
+        fmax[fragile] = factor * peak
+        results.append(check(checker, side_pair(), mu, fmax, mass))
+    assert [GRASP_REASONS[r.code[0]] for r in results] == ["feasible", "fragility_exceeded"]
+    np.testing.assert_allclose([r.utilisation[0] for r in results], [1 / 1.02, 1 / 0.98], rtol=1e-5)  # t* = peak / fmax
+
+
 def test_bounds_bracket_every_wrench_and_the_joint_squeeze_is_their_max():
     """L_k <= s_k* <= U_k and T_k <= t_k* for each wrench alone (solved without screens), and the
     screened K-wrench check returns s* = max_k s_k*: the decomposition of docs/force-model.md §5."""

@@ -169,3 +169,85 @@ def test_a_pad_does_not_fit_next_to_a_wall_of_a_concave_corner():
 
     assert fits(0.015) and fits(0.0105)
     assert not fits(0.009) and not fits(0.005)
+
+
+def in_plane(angle_deg):
+    """The unit vector ``angle_deg`` from +x towards +y."""
+    a = np.radians(angle_deg)
+    return np.array([[np.cos(a), np.sin(a), 0.0]])
+
+
+@pytest.mark.parametrize("mu1, mu2", [(0.3, 0.3), (0.3, 0.8), (0.8, 0.3)])
+def test_antipodal_at_each_contacts_cone_half_angle(mu1, mu2):
+    """Closing axis +x; one contact's inward normal turned atan(mu_i) -+ 1 deg off the axis, the
+    other's on it: inside (and only then) contact i's own cone."""
+    axis = in_plane(0)
+    for delta, inside in ((-1.0, True), (1.0, False)):
+        half1, half2 = np.degrees(np.arctan(mu1)) + delta, np.degrees(np.arctan(mu2)) + delta
+        # contact 1: inward normal -n1 at half1 from the axis; contact 2: outward normal n2 at half2
+        assert antipodal(axis, -in_plane(half1), in_plane(0), mu1, mu2)[0] == inside
+        assert antipodal(axis, -in_plane(0), in_plane(half2), mu1, mu2)[0] == inside
+
+
+def overlapping_boxes():
+    """Part 0 spans x in [-0.03, 0.01], part 1 x in [-0.01, 0.03] (16 x 10 cm in y, z): a line
+    along +x from part 0's -x face leaves the union through part 1's +x face."""
+    a, b = trimesh.creation.box([0.04, 0.16, 0.1]), trimesh.creation.box([0.04, 0.16, 0.1])
+    a.apply_translation([-0.01, 0.0, 0.0])
+    b.apply_translation([0.01, 0.0, 0.0])
+    return PartUnion([a, b])
+
+
+@pytest.mark.parametrize("outside", [1, 2])
+def test_not_antipodal_at_each_contacts_own_part_friction(outside):
+    """p1 on part 0's -x face, p2 on part 1's +x face (parallel faces, so the closing axis is
+    th off both normals). The contact ``outside`` is on the slippery part (mu 0.3, cone 16.7 deg),
+    the other on mu 0.8 (38.7 deg): th = 16.7 -+ 1 deg is a pair, then not_antipodal."""
+    friction = [0.3, 0.8] if outside == 1 else [0.8, 0.3]
+    half = np.degrees(np.arctan(0.3))
+    union, grip = overlapping_boxes(), Gripper(max_width=0.2)
+    p1, n1 = np.array([[-0.03, 0.0, 0.0]]), np.array([[-1.0, 0.0, 0.0]])
+    codes = [
+        trace_pairs(union, p1, n1, np.zeros(1, np.int16), in_plane(half + delta), friction, grip).code[0]
+        for delta in (-1.0, 1.0)
+    ]
+    assert codes == [PENDING, CODE["not_antipodal"]]
+
+
+@pytest.mark.parametrize("tilt", [0.0, 20.0])
+def test_width_limits_from_both_sides(tilt):
+    """A closing axis th off the normal of a 6 cm box's parallel faces spans w = 0.06 / cos th
+    (th = 20 deg < atan 0.5): max_width 2 % above w is a pair and 2 % below too_wide; min_width
+    2 % below w is a pair and 2 % above too_narrow."""
+    union = PartUnion(box_parts((0.06, 0.16, 0.1)))
+    w = 0.06 / np.cos(np.radians(tilt))
+    p1, n1 = np.array([[-0.03, 0.0, 0.0]]), np.array([[-1.0, 0.0, 0.0]])
+
+    def code(**limits):
+        c = trace_pairs(union, p1, n1, np.zeros(1, np.int16), in_plane(tilt), [0.5], Gripper(**limits))
+        np.testing.assert_allclose(c.width, w, rtol=1e-12)
+        return c.code[0]
+
+    assert code(max_width=1.02 * w) == PENDING and code(max_width=0.98 * w) == CODE["too_wide"]
+    assert code(min_width=0.98 * w) == PENDING and code(min_width=1.02 * w, max_width=2 * w) == CODE["too_narrow"]
+
+
+@pytest.mark.parametrize("pad", [1, 2])
+def test_pad_collision_at_the_clearance_from_both_sides(pad):
+    """The L of the concave-corner test, grasped through its 2 cm floor slab, the top contact
+    (pad 1: p1 closing down; pad 2: p2, closing up) d from the wall. Its pad's centre is r = 1 cm
+    above the floor and d from the wall: it fits when d >= r - tolerance = 9.5 mm. Sampled surface
+    distances only overestimate (by ~0.01 mm here), so 9.8 mm fits and 9.2 mm collides."""
+    floor = trimesh.creation.box([0.1, 0.1, 0.02])
+    wall = trimesh.creation.box([0.02, 0.1, 0.1])
+    wall.apply_translation([-0.04, 0.0, 0.06])
+    union = PartUnion([floor, wall])
+    grip, tolerance = Gripper(), 0.0005
+    clearance = grip.contact_radius - tolerance
+    z1, n1 = (0.01, [[0.0, 0.0, 1.0]]) if pad == 1 else (-0.01, [[0.0, 0.0, -1.0]])
+    codes = []
+    for d in (clearance + 0.0003, clearance - 0.0003):
+        p1 = np.array([[-0.03 + d, 0.0, z1]])
+        c = trace_pairs(union, p1, np.array(n1), np.zeros(1, np.int16), -np.array(n1), [0.5, 0.5], grip, tolerance)
+        codes.append(c.code[0])
+    assert codes == [PENDING, CODE["pad_collision"]]

@@ -182,16 +182,20 @@ def test_garbage_body_is_a_recorded_failure(serve, payload, reason):
     assert out.column("summary").null_count == 2
 
 
+# a timeout that a prompt local reply meets even on a loaded machine, and a delay far past it
+TIMEOUT_S, LATE_S = 1.0, 4.0
+
+
 def test_slow_response_past_the_timeout_is_retried_then_recorded(serve):
     def behave(body, attempt):
         if category_of(body) == "faucet":
-            return ok("too late")[:2] + (1.0,)  # always slower than the timeout
+            return ok("too late")[:2] + (LATE_S,)  # always slower than the timeout
         if category_of(body) == "mug" and attempt == 0:
-            return ok("too late")[:2] + (1.0,)  # slow once, then fine
+            return ok("too late")[:2] + (LATE_S,)  # slow once, then fine
         return echo(body, attempt)
 
     server = serve(behave)
-    out = summarise_instances(TABLE, cfg_for(server, timeout_s=0.2, max_retries=1), 0, None)
+    out = summarise_instances(TABLE, cfg_for(server, timeout_s=TIMEOUT_S, max_retries=1), 0, None)
     st = statuses(out)
     assert st["faucet_1:0"] == "failed: timeout after 1 retries"
     assert st["mug_2:0"] == "ok" and out.column("summary").to_pylist()[1] == "A short summary of the mug."
@@ -259,13 +263,13 @@ def test_api_key_never_reaches_logs_mlflow_params_parquet_or_cache(serve, tmp_pa
         if cat == "faucet":
             return 500, b"boom", 0.0
         if cat == "mug":
-            return ok("late")[:2] + (1.0,)
+            return ok("late")[:2] + (LATE_S,)
         if cat == "knife" and attempt == 0:
             return 429, b"{}", 0.0
         return echo(body, attempt)
 
     server = serve(behave)
-    cfg = cfg_for(server, timeout_s=0.2, max_retries=1)
+    cfg = cfg_for(server, timeout_s=TIMEOUT_S, max_retries=1)
     db, log_file = tmp_path / "mlflow.db", tmp_path / "job.log"
     tracking.start_invocation(db, "exp", {"language": cfg}, repo=tmp_path)
     smk = SimpleNamespace(log=[str(log_file)], wildcards={"shard": "0"}, params=cfg)

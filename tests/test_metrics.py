@@ -117,3 +117,66 @@ def test_scored_maps_joins_on_instance_id():
     assert list(frame["instance_id"]) == ["b", "a"] and np.allclose(frame["sim"], 1.0)
     with pytest.raises(KeyError):
         scored_maps("net", pa.table({"instance_id": ["z"], "affordance": [[1.0, 0.0, 0.0]]}), gt)
+
+
+def test_zero_maps_become_uniform():
+    g = np.array([0.0, 1.0, 1.0, 2.0])  # -> [0, .25, .25, .5]
+    zero = np.zeros(4)
+    # a zero prediction is uniform .25: SIM = .25 * 3, KLD = .5 log(.5 / .25)
+    assert sim(zero, g) == pytest.approx(0.75)
+    assert kld(zero, g) == pytest.approx(0.5 * np.log(2.0), rel=1e-6)
+    # a zero ground truth is uniform too: against the one-hot [1, 0, 0, 0], SIM = .25 and
+    # KLD = .25 log(.25 / 1) + 3 * .25 log(.25 / 1e-12)
+    one_hot = np.array([1.0, 0.0, 0.0, 0.0])
+    assert sim(one_hot, zero) == pytest.approx(0.25)
+    assert kld(one_hot, zero) == pytest.approx(0.25 * np.log(0.25) + 0.75 * np.log(0.25e12), rel=1e-9)
+    # both zero: identical uniform maps
+    assert sim(zero, zero) == pytest.approx(1.0) and kld(zero, zero) == pytest.approx(0.0, abs=1e-9)
+    # a batch with a zero row scores that row alone
+    batch = affordance_metrics_batch(np.stack([zero, g / 2]), np.stack([g, g]))
+    assert batch["sim"] == pytest.approx([0.75, 1.0])
+
+
+def test_kld_epsilon_keeps_zeros_finite_and_clipping_applies_to_both_maps():
+    # g = 0 where p > 0 adds 0 * log(eps) = 0; g = 1 where p = 0 adds log(1 / 1e-12 + 1e-12)
+    assert kld(np.array([1.0, 0.0]), np.array([0.0, 1.0])) == pytest.approx(np.log(1e12), rel=1e-9)
+    half = np.array([0.5, 0.5, 0.0])
+    assert np.isfinite(kld(half, np.array([1.0, 0.0, 0.0])))
+    assert kld(half, np.array([1.0, 0.0, 0.0])) == pytest.approx(np.log(2.0), rel=1e-9)  # 1 * log(1 / .5)
+    # negative values are clipped to 0 in both maps, prediction values above 1 to 1
+    assert sim(np.array([-1.0, 1.0, 3.0]), np.array([-2.0, 1.0, 1.0])) == pytest.approx(1.0)
+    # [0, .5, 3] -> [0, .5, 1] -> [0, 1/3, 2/3] against [0, .5, .5]: 1/3 + 1/2
+    assert sim(np.array([0.0, 0.5, 3.0]), np.array([0.0, 1.0, 1.0])) == pytest.approx(5 / 6)
+
+
+def test_auc_judd_all_tied_maps():
+    # a constant map with K fixations scores 0.5 + 1 / (2 (K + 1)): K = 1 -> .75, K = 2 -> 2 / 3
+    assert auc_judd(np.full(4, 0.3), np.array([1.0, 0.0, 0.0, 0.0])) == pytest.approx(0.75)
+    assert auc_judd(np.zeros(4), np.array([1.0, 1.0, 0.0, 0.0])) == pytest.approx(2 / 3)
+    # values above 1 clip to 1, so [1, 2] is a tie: .75, not the 0.5 of the unclipped order
+    assert auc_judd(np.array([1.0, 2.0]), np.array([1.0, 0.0])) == pytest.approx(0.75)
+    # the fixation tied with one other point, a third below both: (.75 + 1) / 2
+    assert auc_judd(np.array([0.5, 0.5, 0.1]), np.array([1.0, 0.0, 0.0])) == pytest.approx(0.875)
+    # two fixations tied with each other above every other point: 1
+    assert auc_judd(np.array([0.8, 0.8, 0.1, 0.2]), np.array([1.0, 1.0, 0.0, 0.0])) == pytest.approx(1.0)
+
+
+def test_auc_judd_single_fixation_and_degenerate_maps():
+    # one fixation at .6 with one of the four others above it: fp = 1/4, area 1 - 1/8
+    gt = np.array([0.0, 1.0, 0.0, 0.0, 0.0])
+    assert auc_judd(np.array([0.1, 0.6, 0.9, 0.3, 0.2]), gt) == pytest.approx(0.875)
+    assert auc_judd(np.array([0.1, 0.95, 0.9, 0.3, 0.2]), gt) == pytest.approx(1.0)
+    assert auc_judd(np.array([0.1, 0.05, 0.9, 0.3, 0.2]), gt) == pytest.approx(0.5)  # last: (0, 0) -> (1, 1)
+    # a fixation is gt > 0.5 strictly: all 0.5 has none, all 1 has no other points -> nan either way
+    assert np.isnan(auc_judd(np.ones(4), np.full(4, 0.5)))
+    assert np.isnan(auc_judd(np.ones(4), np.ones(4)))
+    assert np.isnan(affordance_metrics_batch(np.ones((2, 3)), np.zeros((2, 3)))["auc_judd"]).all()
+
+
+def test_summary_of_a_set_without_hard_instances_and_all_nan_auc():
+    frame = pd.DataFrame(
+        {"method": ["m", "m"], "instance_id": ["a", "b"], "kld": [1.0, 3.0], "sim": [0.2, 0.4], "auc_judd": np.nan}
+    )
+    table = summarise(frame, hard_ids=["z"])  # a hard id not among the instances
+    assert table["set"].tolist() == ["test"] and table.loc[0, "n"] == 2
+    assert table.loc[0, "sim"] == pytest.approx(0.3) and np.isnan(table.loc[0, "auc_judd"])

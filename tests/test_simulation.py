@@ -241,6 +241,110 @@ def test_stop_after_success_checks_only_the_approach_of_the_pairs_after_the_firs
     assert all(r["lift_height"] == 0.0 and r["max_force_per_part"] == [0.0, 0.0] for r in stopped[2:])
 
 
+# --- the outcome rules at their boundaries, each from both sides --------------------------------------
+# Every threshold is set against a value worked out here, not read back from a trial.
+
+
+def test_width_refusal_is_exactly_the_gripper_range(tmp_path, cube):
+    """A pair exactly max_width or min_width wide is simulated (and held); 1 mm / 0.5 mm beyond is refused."""
+    plate = [box([0.02, 0.05, 0.05])]
+    cube_pairs, plate_pairs = np.concatenate([pair(0.025), pair(0.0255)]), np.concatenate([pair(0.01), pair(0.0095)])
+    # widths 0.05 (the pads start touching: no clearance is left) and 0.051; 0.02 and 0.019
+    at_max, wide = run(cube, instance_for(cube, 1000, 0.8, np.inf), cube_pairs, tmp_path, Gripper(max_width=0.05))
+    at_min, narrow = run(plate, instance_for(plate, 1000, 0.8, np.inf), plate_pairs, tmp_path, Gripper(min_width=0.02))
+    assert at_max["reason"] == "success" and at_min["reason"] == "success", (at_max, at_min)
+    assert wide["reason"] == "too_wide" and narrow["reason"] == "too_narrow"
+
+
+def approach(parts, inst, pairs, tmp_path, gripper=Gripper(), **cfg):
+    """Each pair's approach check alone (``run_trial`` with ``approach_only``: nothing is stepped)."""
+    from phygrasp.simulation.trial import options, run_trial
+
+    files, inertials = convex_parts(parts, inst["object_id"], tmp_path, {}), part_inertials(parts, inst)
+    client = pb.connect(pb.DIRECT)
+    try:
+        return [
+            run_trial(client, files, inertials, inst, p[0], p[1], gripper, options(cfg), approach_only=True)["reason"]
+            for p in pairs
+        ]
+    finally:
+        pb.disconnect(client)
+
+
+def test_approach_collision_is_a_pad_overlap_beyond_the_tolerance(tmp_path, cube):
+    """Contacts 5 mm inside the cube's faces: pads backed off ``clearance`` c overlap it by 5 mm - c."""
+    inst = instance_for(cube, 1000, 0.8, np.inf)
+    for clearance, tolerance, reason in [
+        (0.003, 0.0015, "collision_on_approach"),  # 2 mm overlap, 1.5 mm tolerated
+        (0.003, 0.0025, "after_success"),  # 2 mm overlap, 2.5 mm tolerated
+        (0.007, 0.0, "after_success"),  # the same pair, pads 2 mm clear
+    ]:
+        got = approach(cube, inst, pair(0.02), tmp_path, clearance=clearance, approach_tolerance=tolerance)
+        assert got == [reason], (clearance, tolerance)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="trial.py reads the hull margin as getDynamicsInfo(base)[11], which is 0.0 once the base part's "
+    "inertial frame is off the object frame (PyBullet wraps the hull in a compound), while the hull's 1 mm margin "
+    "is still in getClosestPoints' distances: touching pads read as a 1 mm overlap",
+)
+def test_touching_pads_are_clear_whatever_the_parts_inertial_frame(tmp_path):
+    """Pads that start exactly on the faces overlap nothing, also on a box whose principal axes are
+    not the object frame's (the cube's are, see the approach test above)."""
+    slab = [box([0.05, 0.02, 0.05])]  # Ixx = Izz: principal axes permuted
+    assert part_inertials(slab, instance_for(slab, 1000, 0.8, np.inf)).axes[0].tolist() != np.eye(3).tolist()
+    reasons = approach(slab, instance_for(slab, 1000, 0.8, np.inf), pair(0.025), tmp_path, clearance=0.0)
+    assert reasons == ["after_success"]
+
+
+def test_a_part_breaks_when_one_pad_pushes_it_beyond_its_limit(tmp_path):
+    """Once closed each pad pushes with about the grip force F: a part rated 0.8 F breaks, one rated
+    1.25 F holds, whichever of the two parts is the fragile one."""
+    parts = [box([0.05, 0.05, 0.05]), box([0.05, 0.05, 0.03], centre=(0, 0, 0.04))]
+    f = Gripper().grip_force
+    pairs = np.concatenate([pair(0.025), pair(0.025, z=0.04)])
+    for limits, reasons in [([0.8 * f, 1.25 * f], ["broke", "success"]), ([1.25 * f, 0.8 * f], ["success", "broke"])]:
+        results = run(parts, instance_for(parts, 500, 0.8, limits), pairs, tmp_path)
+        assert [r["reason"] for r in results] == reasons, (limits, results)
+
+
+def test_friction_needed_to_hold_a_box_is_m_g_over_2f(tmp_path, cube):
+    """A 0.25 kg cube at F = 10 N needs mu >= m g / (2 F) = 0.123: 1.2x that holds, 0.8x slips."""
+    gripper = Gripper(grip_force=10.0)
+    mass = instance_for(cube, 2000, 0.5, np.inf)["mass"]
+    mu_star = mass * G / (2 * gripper.grip_force)
+    held = run(cube, instance_for(cube, 2000, 1.2 * mu_star, np.inf), pair(0.025), tmp_path, gripper)[0]
+    dropped = run(cube, instance_for(cube, 2000, 0.8 * mu_star, np.inf), pair(0.025), tmp_path, gripper)[0]
+    assert held["reason"] == "success", held
+    assert dropped["reason"] == "slipped", dropped
+
+
+def test_slip_and_rotation_thresholds_are_the_configured_ones(tmp_path):
+    """The bar of the torsion test pinched k = 1.4 times d* off its COM swings about the pair axis
+    against the pads' torsional friction tau = m g d* and stops where its energy is spent,
+    m g d sin(theta) = tau theta: theta* = 78.6 deg, its COM moved 2 d sin(theta*/2) = 24 mm in the
+    palm frame. A threshold 1.4x (+20 deg) above that is not reached, one 0.7x (-20 deg) below is."""
+    from scipy.optimize import brentq
+
+    parts = [box([0.05, 0.2, 0.05])]
+    inst = instance_for(parts, 2000, 0.5, np.inf)
+    gripper = Gripper(grip_force=20.0, contact_radius=0.01)
+    d_star = 2 * soft_finger_gamma(0.5, gripper.contact_radius) * gripper.grip_force / (inst["mass"] * G)
+    k = 1.4
+    theta = brentq(lambda t: np.sin(t) - t / k, 0.5, np.pi)
+    turn, slip = np.degrees(theta), 2 * k * d_star * np.sin(theta / 2)
+    assert turn == pytest.approx(78.6, abs=0.1) and slip == pytest.approx(0.024, abs=0.0005)
+    grasp = pair(0.025, y=k * d_star)
+    for max_slip, max_turn, reason in [
+        (1.4 * slip, turn + 20, "success"),
+        (0.7 * slip, turn + 20, "slipped"),
+        (1.4 * slip, turn - 20, "slipped"),
+    ]:
+        result = run(parts, inst, grasp, tmp_path, gripper, max_slip=max_slip, max_rotation_deg=max_turn)[0]
+        assert result["reason"] == reason, (max_slip, max_turn, result)
+
+
 # --- convex decomposition -------------------------------------------------------------------------
 
 

@@ -1,0 +1,76 @@
+"""Mutations of labels: the analytical labeller's reason decisions (grasps/forces.py,
+grasps/candidates.py; see tests/mutations/__init__.py). Each is caught by a boundary test that
+pins the decision from both sides with a closed form."""
+
+from . import Mutation
+
+FORCES = "tests/test_grasps_forces.py"
+GEOMETRY = "tests/test_grasps_geometry.py"
+GRIP = f"{FORCES}::test_grip_force_decides_at_the_least_squeeze_from_both_sides"
+FRAGILITY = f"{FORCES}::test_fragility_decides_at_each_contacts_normal_force_from_both_sides"
+
+MUTATIONS: list[Mutation] = [
+    Mutation(  # the screen then proves grip_force_exceeded for a grip 2 % above s*
+        "labels.squeeze_lower_bound_5pct_high",
+        "grasps/forces.py",
+        "    return L.T\n",
+        "    return 1.05 * L.T\n",
+        (f"{GRIP}[True-equal]",),
+    ),
+    Mutation(  # both SOCPs' friction cones 5 % wider: a grip 2 % below s* holds
+        "labels.socp_friction_cone_5pct_wider",
+        "grasps/forces.py",
+        "A[:, row, fn] = -mu[:, i]",
+        "A[:, row, fn] = -1.05 * mu[:, i]",
+        (f"{GRIP}[False-equal]",),
+    ),
+    Mutation(
+        "labels.fragility_solve_5pct_slack",
+        "grasps/forces.py",
+        "if st == 0 and t <= 1 + REL_TOL:",
+        "if st == 0 and t <= 1.05:",
+        (f"{FRAGILITY}[False-0]",),
+    ),
+    Mutation(
+        "labels.fragility_certificate_5pct_slack",
+        "grasps/forces.py",
+        "t_bound[j].max() <= 1 + REL_TOL",
+        "t_bound[j].max() <= 1.05",
+        (f"{FRAGILITY}[True-0]",),
+    ),
+    Mutation(  # the fragility SOCP limits contact 2 by contact 1's part
+        "labels.fragility_uses_contact1_limit_for_both",
+        "grasps/forces.py",
+        "A[:, row, 0], A[:, row, fn] = -1.0, inv_fmax[:, i]",
+        "A[:, row, 0], A[:, row, fn] = -1.0, inv_fmax[:, 0]",
+        (f"{FRAGILITY}[False-1]",),
+    ),
+    Mutation(  # Nguyen's test at p2 with p1's part friction
+        "labels.antipodal_uses_contact1_friction_for_both",
+        "grasps/candidates.py",
+        "mu2 = np.where(part2 >= 0, friction[np.maximum(part2, 0)], 0.0)",
+        "mu2 = mu1",
+        (f"{GEOMETRY}::test_not_antipodal_at_each_contacts_own_part_friction[2]",),
+    ),
+    Mutation(
+        "labels.friction_cone_1_uses_1.1_mu",
+        "grasps/candidates.py",
+        "cos1 = 1.0 / np.sqrt(1.0 + np.asarray(mu1) ** 2)",
+        "cos1 = 1.0 / np.sqrt(1.0 + (1.1 * np.asarray(mu1)) ** 2)",
+        (f"{GEOMETRY}::test_antipodal_at_each_contacts_cone_half_angle",),
+    ),
+    Mutation(
+        "labels.max_width_5pct_slack",
+        "grasps/candidates.py",
+        "width > gripper.max_width",
+        "width > 1.05 * gripper.max_width",
+        (f"{GEOMETRY}::test_width_limits_from_both_sides",),
+    ),
+    Mutation(
+        "labels.pad_tolerance_doubled",
+        "grasps/candidates.py",
+        ">= radius - tolerance",
+        ">= radius - 2 * tolerance",
+        (f"{GEOMETRY}::test_pad_collision_at_the_clearance_from_both_sides",),
+    ),
+]
