@@ -161,6 +161,25 @@ def test_degenerate_rays_get_reasons():
     assert c.code[0] == CODE["bad_exit"]
 
 
+@pytest.mark.parametrize("slope, reason", [(0.015, "grazing"), (0.025, "not_antipodal")])
+def test_the_grazing_limit_is_a_cosine_of_0_02_from_both_sides(slope, reason):
+    """A ray from the left face just under the top face leaves through the top face with
+    |n . v| = slope / sqrt(1 + slope^2): at 0.015 (<= 0.02, the documented limit) it is grazing; at
+    0.025 it is a real exit, and the pair (left face, top face) is then refused by the friction cone."""
+    box = trimesh.creation.box(extents=[0.06, 0.04, 0.1])
+    v = np.array([[1.0, 0.0, slope]]) / np.hypot(1.0, slope)
+    c = trace_pairs(
+        PartUnion([box]),
+        np.array([[-0.03, 0.0, 0.0499]]),
+        np.array([[-1.0, 0, 0]]),
+        np.zeros(1, np.int16),
+        v,
+        [0.5],
+        Gripper(max_width=0.2),
+    )
+    assert GRASP_REASONS[c.code[0]] == reason
+
+
 def test_inverted_normals_give_the_same_candidates():
     """A part with inverted winding gets outward normals, so the same rays give the same pairs."""
     box = trimesh.creation.box(extents=(0.06, 0.04, 0.1))

@@ -73,4 +73,18 @@ MUTATIONS: list[Mutation] = [
         ">= radius - 2 * tolerance",
         (f"{GEOMETRY}::test_pad_collision_at_the_clearance_from_both_sides",),
     ),
+    Mutation(  # a steeper exit taken for a tangential one: rays that leave cleanly become grazing
+        "labels.grazing_limit_widened",
+        "grasps/candidates.py",
+        "GRAZING_COS = 0.02",
+        "GRAZING_COS = 0.03",
+        ("tests/test_grasps_acceptance.py::test_the_grazing_limit_is_a_cosine_of_0_02_from_both_sides",),
+    ),
+    Mutation(  # a tangential hit taken for an exit
+        "labels.grazing_limit_narrowed",
+        "grasps/candidates.py",
+        "GRAZING_COS = 0.02",
+        "GRAZING_COS = 0.01",
+        ("tests/test_grasps_acceptance.py::test_the_grazing_limit_is_a_cosine_of_0_02_from_both_sides",),
+    ),
 ]
