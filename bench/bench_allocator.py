@@ -5,7 +5,7 @@ faults and CPU seconds with and without each setting, on the work each was made 
 
 - ``retain_freed_memory``: 20 training steps of one of the network's MLPs on 8,192 points (8 MiB
   activations, under glibc's largest mmap threshold), after 5 warm-up steps;
-- ``huge_pages_for_large_tensors``: five 64 MiB buffers (pretraining's largest activations) made
+- ``huge_pages_for_large_tensors``: forty 64 MiB buffers (pretraining's largest activations) made
   and freed after importing what the pretraining job imports (so the count also shows that those
   imports made no tensor before the setting; with ``transparent_hugepage`` set to never, both
   counts are the same).
@@ -59,7 +59,7 @@ if sys.argv[1] == "huge":
     assert huge_pages_for_large_tensors()
 import torch
 before, t0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt, time.process_time()
-for _ in range(5):
+for _ in range(40):
     torch.zeros(16, 1024, 32, 32)
 print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before, time.process_time() - t0)
 """

@@ -240,12 +240,12 @@ def table(
         (
             "page faults of 20 training steps: glibc's heap / retained (phygrasp.allocator)",
             f"{m['alloc']['steps']['default']['faults']:.0f} / {m['alloc']['steps']['retain']['faults']:.0f}",
-            f"{m['alloc']['steps_fault_ratio']:.0f}x fewer faults, {m['alloc']['steps_cpu_ratio']:.2f}x less CPU",
+            f"{m['alloc']['steps_fault_ratio']:.0f}x fewer faults; CPU-s without / with: {m['alloc']['steps_cpu_ratio']:.2f}",
         ),
         (
-            "page faults of five 64 MiB buffers: 4 KiB pages / huge pages",
+            "page faults of forty 64 MiB buffers: 4 KiB pages / huge pages",
             f"{m['alloc']['large']['default']['faults']:.0f} / {m['alloc']['large']['huge']['faults']:.0f}",
-            f"{m['alloc']['large_fault_ratio']:.0f}x fewer faults, {m['alloc']['large_cpu_ratio']:.2f}x less CPU; "
+            f"{m['alloc']['large_fault_ratio']:.0f}x fewer faults; CPU-s without / with: {m['alloc']['large_cpu_ratio']:.2f}; "
             f"transparent_hugepage: {m['alloc']['transparent_hugepage']}",
         ),
         (f"snakemake -n on paper scale ({shards} shards), s", f"{dag_s:.1f}", "target <= 15 s"),
