@@ -61,13 +61,17 @@ language:
     max_retries: 5
     backoff_s: 1.0
   split:
-    by: instance           # instance (as the paper) | object
-    train: 0.88
-    val: 0.04
-    test: 0.08           # larger than the paper's 5% so the test set has >= 480 instances
+    # by object (issue 36): every number is measured on objects no network, encoder or baseline
+    # learnt from, stratified by category over the objects with labels; the test share is sized for
+    # >= 40 test objects, the validation share so that the choices made by comparing runs (which
+    # read validation only) can be decided. `by: instance` is the paper's split.
+    by: object             # object | instance (as the paper)
+    train: 0.68
+    val: 0.10
+    test: 0.22
   hard_set:
     backend: rules         # rules | local | openai (the paper's A/B prompt)
-    fraction: 0.30         # rules: top share of the test set (paper: 370 of 10,000; >= 140 here)
+    fraction: 0.30         # rules: top share of the test set (paper: 370 of 10,000)
 
 features:
   vision:

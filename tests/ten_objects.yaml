@@ -6,9 +6,9 @@ objects:
 materials:
   configs_per_object: 4
 language:
-  split:   # the default's 8 % test share would leave ~2 test instances of 40
-    train: 0.65
-    val: 0.05
+  split:   # by object, as the default: 3 test objects, 1 validation object, 6 training objects
+    train: 0.60
+    val: 0.10
     test: 0.30
 grasps:
   n_samples: 400

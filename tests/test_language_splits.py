@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow as pa
 import pytest
 
-from phygrasp.language.splits import assign, split_instances
+from phygrasp.language.splits import assign, assign_objects, object_splits, split_instances
 
 
 def instances_of(sizes) -> pa.Table:
@@ -109,3 +109,66 @@ def test_edge_counts(n, fractions, expected):
     out = assign([f"u{i}" for i in range(n)], names, 2)
     assert Counter(out.values()) == expected
     assert set(out) == {f"u{i}" for i in range(n)}
+
+
+def test_by_object_the_split_is_stratified_by_category_with_hand_computed_counts():
+    # A has 5 objects, B 3, C 2: 10 objects, test round(3.0) = 3 and val round(2.0) = 2.
+    # test quotas 1.5 / 0.9 / 0.6: floors 1 / 0 / 0, the two places left go to the largest
+    # remainders B (.9) and C (.6): 1 / 1 / 1. val quotas min(share x 0.2, left) 1.0 / 0.6 / 0.4:
+    # floors 1 / 0 / 0, one place left to B (.6): 1 / 1 / 0. train the rest: 3 / 1 / 1.
+    category_of = {f"{c}{k}": c for c, n in (("A", 5), ("B", 3), ("C", 2)) for k in range(n)}
+    for seed in range(5):
+        out = assign_objects(category_of, {"train": 0.5, "val": 0.2, "test": 0.3}, seed)
+        counts = Counter((category_of[o], s) for o, s in out.items())
+        assert counts == {
+            ("A", "test"): 1, ("B", "test"): 1, ("C", "test"): 1,
+            ("A", "val"): 1, ("B", "val"): 1,
+            ("A", "train"): 3, ("B", "train"): 1, ("C", "train"): 1,
+        }  # fmt: skip
+    # within a category the objects take their places in key order, so another seed moves them
+    picks = {
+        frozenset(
+            o
+            for o, s in assign_objects(category_of, {"train": 0.5, "val": 0.2, "test": 0.3}, seed).items()
+            if s == "test"
+        )
+        for seed in range(8)
+    }
+    assert len(picks) > 1
+
+
+def test_a_tie_in_remainders_is_broken_by_the_seeded_category_key_and_totals_stay_exact():
+    # 17 categories of 12: test 0.22 of 204 = round(44.88) = 45; every quota 2.64, floor 2 (34),
+    # 11 categories get a third place, which ones depending on the seed
+    category_of = {f"c{c:02d}-{k}": f"c{c:02d}" for c in range(17) for k in range(12)}
+    fractions = {"train": 0.68, "val": 0.10, "test": 0.22}
+    per_seed = []
+    for seed in (0, 1):
+        out = assign_objects(category_of, fractions, seed)
+        assert Counter(out.values()) == {"test": 45, "val": 20, "train": 139}
+        per_category = Counter(category_of[o] for o, s in out.items() if s == "test")
+        assert sorted(per_category.values()) == [2] * 6 + [3] * 11
+        per_seed.append({c for c, n in per_category.items() if n == 3})
+    assert per_seed[0] != per_seed[1]
+
+
+def test_by_object_with_categories_keeps_a_category_out_of_nothing_and_follows_assign_objects():
+    rows = [(f"{c}{o}:{k}", f"{c}{o}", c) for c, n in (("mug", 6), ("knife", 4)) for o in range(n) for k in range(3)]
+    table = pa.table({name: list(col) for name, col in zip(("instance_id", "object_id", "category"), zip(*rows))})
+    out = split_instances(table, cfg("object", 0.6, 0.2, 0.2), 1)
+    split = dict(zip(out.column("object_id").to_pylist(), out.column("split").to_pylist()))
+    assert split == assign_objects({r[1]: r[2] for r in rows}, {"train": 0.6, "val": 0.2, "test": 0.2}, 1)
+    assert {(o[:-1], s) for o, s in split.items() if s == "test"} == {("mug", "test"), ("knife", "test")}
+
+
+def test_object_splits_is_the_datasets_own_split_by_object_and_an_object_split_by_instance():
+    rows = [(f"o{o}:{k}", f"o{o}", "mug" if o < 6 else "knife") for o in range(10) for k in range(4)]
+    table = pa.table({name: list(col) for name, col in zip(("instance_id", "object_id", "category"), zip(*rows))})
+    catalogue = {r[1]: r[2] for r in rows} | {"never_labelled": "display"}
+    by_object = split_instances(table, cfg("object", 0.6, 0.1, 0.3), 2)
+    expected = dict(zip(by_object.column("object_id").to_pylist(), by_object.column("split").to_pylist()))
+    assert object_splits(by_object, catalogue, cfg("object", 0.6, 0.1, 0.3), 2) == expected
+    by_instance = split_instances(table, cfg("instance", 0.6, 0.1, 0.3), 2)
+    objects = object_splits(by_instance, catalogue, cfg("instance", 0.6, 0.1, 0.3), 2)
+    # an object split of the dataset's objects only (the never-labelled one is in none)
+    assert objects == assign_objects({r[1]: r[2] for r in rows}, {"train": 0.6, "val": 0.1, "test": 0.3}, 2)

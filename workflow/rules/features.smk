@@ -5,6 +5,8 @@ rule pretrain_vision:
     input:
         clouds=shard_paths("results/clouds/shard-{shard}.parquet"),
         objects="results/objects/objects.parquet",
+        # the dataset's split: the encoders never learn from a val or test object
+        splits="results/splits/unjudged.parquet",
     output:
         directory("results/features/vision_model"),
     log:
@@ -20,7 +22,7 @@ rule pretrain_vision:
         runtime=job_runtime,
     params:
         vision=FEAT["vision"],
-        split=config["language"]["split"],
+        language=config["language"],
         seed=config["seed"],
     script:
         "../scripts/pretrain_vision.py"
@@ -92,6 +94,7 @@ rule probe_features:
         vision=shard_paths("results/features/vision/shard-{shard}.parquet"),
         clouds=shard_paths("results/clouds/shard-{shard}.parquet"),
         objects="results/objects/objects.parquet",
+        splits="results/splits/unjudged.parquet",
     output:
         "results/features/probe.json",
     log:
@@ -104,7 +107,7 @@ rule probe_features:
         mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
         runtime=job_runtime,
     params:
-        split=config["language"]["split"],
+        language=config["language"],
         points_per_object=FEAT["probe"]["points_per_object"],
         seed=config["seed"],
     script:

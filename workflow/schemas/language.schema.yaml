@@ -42,7 +42,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      by: {type: string, enum: [instance, object], default: instance, description: "instance = as the paper; object = all instances of an object share a split"}
+      by: {type: string, enum: [instance, object], default: instance, description: "instance = as the paper; object = all instances of an object share a split, objects stratified by category (phygrasp.language.splits), and the vision encoders pretrain on the training objects only"}
       train: {type: number, minimum: 0, maximum: 1, default: 0.70}
       val: {type: number, minimum: 0, maximum: 1, default: 0.05}
       test: {type: number, minimum: 0, maximum: 1, default: 0.25, description: "train + val + test must sum to 1 (checked by split_instances)"}
