@@ -120,17 +120,22 @@ def test_split_by_object_keeps_each_object_in_one_split():
     assert Counter(next(iter(s)) for s in per_object.values()) == {"train": 42, "val": 3, "test": 15}
 
 
-def test_rules_hard_set_is_the_top_fraction_of_the_test_set():
+def test_rules_hard_set_is_the_top_fraction_of_the_test_set_and_of_the_validation_set_each():
     table = many_instances()
     splits = split_instances(table, {}, 0)
     language = summarise_instances(table, {}, 0, None)
     out = judge_hard_set(splits, language, table, {}, 0, None).to_pylist()
     test = [r for r in out if r["split"] == "test"]
-    off = [r for r in out if r["split"] != "test"]
+    off = [r for r in out if r["split"] == "train"]
     assert all(not r["hard"] and r["judge_answer"] is None and r["judge_score"] is None for r in off)
     hard = [r for r in test if r["hard"]]
     assert len(hard) == round(0.25 * len(test)) == 15
     assert min(r["judge_score"] for r in hard) >= max(r["judge_score"] for r in test if not r["hard"])
+    # the validation set is judged on its own: its top quarter, whatever the test set's scores
+    val = [r for r in out if r["split"] == "val"]
+    val_hard = [r for r in val if r["hard"]]
+    assert len(val_hard) == round(0.25 * len(val)) == 3
+    assert min(r["judge_score"] for r in val_hard) >= max(r["judge_score"] for r in val if not r["hard"])
     assert {r["judge_answer"] for r in hard} == {"A"} and {r["judge_backend"] for r in test} == {"rules"}
     row_of = {t: i for i, t in enumerate(table.column("instance_id").to_pylist())}
     scores = hard_scores(table.take([row_of[r["instance_id"]] for r in test]), COMMON)

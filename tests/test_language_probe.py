@@ -28,7 +28,7 @@ def synthetic(n=400, seed=0):
         )
     instances = pd.DataFrame(rows)
     splits = pd.DataFrame(
-        {"instance_id": instances.instance_id, "split": rng.choice(["train", "val", "test"], n, p=[0.6, 0.15, 0.25])}
+        {"instance_id": instances.instance_id, "split": rng.choice(["train", "val", "test"], n, p=[0.6, 0.25, 0.15])}
     )
     return instances, splits
 
@@ -66,36 +66,37 @@ def test_probe_recovers_planted_labels_and_noise_stays_near_chance():
     assert (good.accuracy > 0.95).all() and (good.chance < 0.5).all()
     assert (good.shuffled < good.chance + 0.15).all()
     assert (bad.accuracy < bad.chance + 0.15).all()
-    test = splits.split == "test"
-    assert good.loc["preferred", "n_test"] == int((test & instances.has_preference & labels.preferred.notna()).sum())
-    assert good.loc["densest", "n_train"] + good.loc["densest", "n_test"] == int(
-        (~(splits.split == "val") & labels.densest.notna()).sum()
+    held_out = splits.split == "val"
+    assert good.loc["preferred", "n_val"] == int((held_out & instances.has_preference & labels.preferred.notna()).sum())
+    # the test instances are neither fitted nor scored
+    assert good.loc["densest", "n_train"] + good.loc["densest", "n_val"] == int(
+        (~(splits.split == "test") & labels.densest.notna()).sum()
     )
 
 
-def test_a_probe_without_test_instances_scores_nan_not_an_error():
+def test_a_probe_without_validation_instances_scores_nan_not_an_error():
     instances, splits = synthetic(20)
     splits["split"] = "train"
     out = language_probe.language_probes({i: np.zeros(3) for i in instances.instance_id}, instances, splits, seed=0)
     assert (
         out[["accuracy", "chance", "shuffled"]].isna().all().all()
-        and (out.n_test == 0).all()
+        and (out.n_val == 0).all()
         and (out.n_train > 0).all()
     )
 
 
-def test_subset_is_half_test_and_ignores_row_order():
+def test_subset_is_half_validation_never_test_and_ignores_row_order():
     _, splits = synthetic(1000)
     ids = language_probe.probe_subset(splits, 200, seed=3)
     assert len(ids) == 200 and len(set(ids)) == len(ids)
     chosen = splits.set_index("instance_id").loc[ids, "split"]
-    assert (chosen == "test").sum() == (chosen == "train").sum() == 100
-    few_test = splits[(splits.split != "test") | splits.index.isin(splits.index[splits.split == "test"][:30])]
-    chosen = few_test.set_index("instance_id").loc[language_probe.probe_subset(few_test, 200, seed=3), "split"]
-    assert (chosen == "test").sum() == 30 and (chosen == "train").sum() == 170  # every test one, train fills up
+    assert (chosen == "val").sum() == (chosen == "train").sum() == 100
+    few_val = splits[(splits.split != "val") | splits.index.isin(splits.index[splits.split == "val"][:30])]
+    chosen = few_val.set_index("instance_id").loc[language_probe.probe_subset(few_val, 200, seed=3), "split"]
+    assert (chosen == "val").sum() == 30 and (chosen == "train").sum() == 170  # every val one, train fills up
     assert language_probe.probe_subset(splits.sample(frac=1.0, random_state=1), 200, seed=3) == ids
     assert language_probe.probe_subset(splits, 200, seed=4) != ids
-    assert len(language_probe.probe_subset(splits, 10**6, seed=3)) == splits.split.isin(["train", "test"]).sum()
+    assert len(language_probe.probe_subset(splits, 10**6, seed=3)) == splits.split.isin(["train", "val"]).sum()
 
 
 def test_sweep_table_and_markdown(tiny_lm):  # noqa: F811 (the imported fixture)
@@ -110,7 +111,7 @@ def test_sweep_table_and_markdown(tiny_lm):  # noqa: F811 (the imported fixture)
     sweep = table[table.feature == "sweep"]
     assert set(zip(sweep.layer, sweep.pooling)) == {(k, p) for k in (1, 2, 4) for p in ("mean", "last")}
     assert set(zip(sweep[sweep.configured].layer, sweep[sweep.configured].pooling)) == {(2, "mean")}
-    assert (sweep.n_train + sweep.n_test <= 50).all()
+    assert (sweep.n_train + sweep.n_val <= 50).all()
     assert sweep.shuffled[~sweep.configured].isna().all()  # the control runs for the configured feature only
     assert table[table.feature == "pipeline"].n_train.max() > sweep.n_train.max()
     md = language_probe.probe_markdown(table)

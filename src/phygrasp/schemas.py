@@ -180,9 +180,9 @@ SPLITS = _schema(
         pa.field("instance_id", pa.string(), nullable=False),
         pa.field("object_id", pa.string(), nullable=False),
         pa.field("split", pa.string(), nullable=False),  # train | val | test
-        pa.field("hard", pa.bool_(), nullable=False),  # in the hard set (test rows only)
-        pa.field("judge_answer", pa.string()),  # A | B | unknown | unparseable | failed; null off test
-        pa.field("judge_backend", pa.string()),  # rules | local | openai; null off test
+        pa.field("hard", pa.bool_(), nullable=False),  # in its split's hard set (test and val rows only)
+        pa.field("judge_answer", pa.string()),  # A | B | unknown | unparseable | failed; null on train
+        pa.field("judge_backend", pa.string()),  # rules | local | openai; null on train
         pa.field("judge_score", pa.float64()),  # rules backend: the five-cue score in [0, 1]
         pa.field("judge_reply", pa.string()),  # LLM backends: the raw final reply, or the failure
     ],

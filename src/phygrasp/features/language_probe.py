@@ -4,9 +4,11 @@ Three labels per instance, each the NAME of one part (a class shared across cate
 "handle"): ``most_fragile`` (the unique argmin of part_fragility), ``densest`` (the unique argmax of
 part_density) and ``preferred`` (the unique argmax of part_preference, only where has_preference).
 A tie names no single part, so tied instances are left out of that probe. Each probe is
-``phygrasp.features.probe.linear_probe``: fitted on the train split, scored on the held-out test
-instances, beside chance (the test rate of the most frequent train label) and the accuracy after
-training on shuffled train labels (a probe that learns nothing real scores near chance).
+``phygrasp.features.probe.linear_probe``: fitted on the train split, scored on the held-out
+validation instances, beside chance (their rate of the most frequent train label) and the accuracy
+after training on shuffled train labels (a probe that learns nothing real scores near chance). The
+sweep of layers and poolings informs the choice of the language feature, so it reads validation,
+never the test set.
 
 Entry points: ``probe_labels``, ``language_probes`` (one feature), ``probe_subset``, ``sweep_probes``
 (layers x poolings from one LM pass over the summaries, beside the pipeline's feature) and
@@ -22,8 +24,9 @@ from phygrasp.features.probe import linear_probe
 from phygrasp.rng import rng_for
 
 TARGETS = {"most_fragile": ("part_fragility", -1), "densest": ("part_density", 1), "preferred": ("part_preference", 1)}
-PROBE_SPLITS = ("train", "test")  # val is neither fitted nor scored
-SCORES = ["accuracy", "chance", "shuffled", "n_train", "n_test"]
+HELD_OUT = "val"
+PROBE_SPLITS = ("train", HELD_OUT)  # the test set is neither fitted nor scored
+SCORES = ["accuracy", "chance", "shuffled", "n_train", "n_val"]
 COLUMNS = ["feature", "layer", "pooling", "configured", "target", *SCORES]
 
 
@@ -50,7 +53,7 @@ def language_probes(
     features: dict[str, np.ndarray], instances: pd.DataFrame, splits: pd.DataFrame, seed: int, shuffled: bool = True
 ) -> pd.DataFrame:
     """One row per target (target + ``SCORES``) over the instances with a feature (instance_id ->
-    (D,) array) and a train or test split (``splits``: instance_id, split); ``shuffled`` False
+    (D,) array) and a train or validation split (``splits``: instance_id, split); ``shuffled`` False
     leaves the shuffled-label control out (NaN; it doubles the fits). A probe without enough rows
     or train classes (tiny configs) scores NaN; its counts are kept."""
     split = splits.set_index("instance_id")["split"]
@@ -61,15 +64,15 @@ def language_probes(
     for target in TARGETS:
         has = labels[target].notna().to_numpy()
         x, y, s = x_all[has], labels[target].to_numpy()[has].astype(str), split.loc[ids].to_numpy()[has]
-        counts = {"n_train": int(np.sum(s == "train")), "n_test": int(np.sum(s == "test"))}
+        counts = {"n_train": int(np.sum(s == "train")), "n_val": int(np.sum(s == HELD_OUT))}
         try:
-            probe = linear_probe(x, y, s)
+            probe = linear_probe(x, y, s, held_out=HELD_OUT)
         except ValueError:
             rows.append({"target": target, "accuracy": np.nan, "chance": np.nan, "shuffled": np.nan, **counts})
             continue
         permuted = y.copy()
         permuted[s == "train"] = rng_for(seed, "language_probe", target).permutation(y[s == "train"])
-        control = linear_probe(x, permuted, s)["accuracy"] if shuffled else np.nan
+        control = linear_probe(x, permuted, s, held_out=HELD_OUT)["accuracy"] if shuffled else np.nan
         rows.append(
             {"target": target, "accuracy": probe["accuracy"], "chance": probe["chance"], "shuffled": control, **counts}
         )
@@ -77,15 +80,15 @@ def language_probes(
 
 
 def probe_subset(splits: pd.DataFrame, max_instances: int, seed: int) -> list[str]:
-    """Sorted ids of at most ``max_instances`` train and test instances, half of them test where
-    there are enough (keeping the splits' shares would leave ~24 test instances of 300 at an 8 %
-    test share) and the rest train, drawn per split by a seeded generator over the sorted ids (row
+    """Sorted ids of at most ``max_instances`` train and validation instances, half of them
+    validation where there are enough (keeping the splits' shares would leave few held-out
+    instances) and the rest train, drawn per split by a seeded generator over the sorted ids (row
     order never matters)."""
     pool = splits[splits["split"].isin(PROBE_SPLITS)]
     ids = {name: np.sort(group["instance_id"].to_numpy(str)) for name, group in pool.groupby("split")}
     available = {name: len(ids.get(name, ())) for name in PROBE_SPLITS}
-    n_test = min(available["test"], max(max_instances // 2, max_instances - available["train"]))
-    counts = {"train": min(available["train"], max_instances - n_test), "test": n_test}
+    n_held = min(available[HELD_OUT], max(max_instances // 2, max_instances - available["train"]))
+    counts = {"train": min(available["train"], max_instances - n_held), HELD_OUT: n_held}
     chosen = []
     for name, n in counts.items():
         if n:
@@ -110,7 +113,7 @@ def sweep_probes(
     """``COLUMNS`` rows: the probes of every (layer, pooling) of ``model`` on the texts (instance_id
     -> summary) of a ``probe_subset``, from one forward pass per batch (``configured``, the
     pipeline's (layer, pooling), is always among them and marked), then feature "pipeline": the
-    probes of the pipeline's feature (instance_id -> (D,)) on all train and test instances. The
+    probes of the pipeline's feature (instance_id -> (D,)) on all train and validation instances. The
     shuffled-label control runs for the configured and the pipeline's feature only."""
     from phygrasp.features.language import pooled_hidden_states
 
@@ -133,7 +136,7 @@ def sweep_probes(
 
 
 def probe_markdown(table: pd.DataFrame) -> str:
-    """One table of test accuracies, a column per target: a row per swept (layer, pooling), then
+    """One table of validation accuracies, a column per target: a row per swept (layer, pooling), then
     chance and the shuffled-label control of the configured one, then the pipeline's feature."""
     wide = table.set_index(["feature", "layer", "pooling", "configured", "target"])[SCORES].unstack("target")
     configured = wide.loc["sweep"].xs(True, level="configured").iloc[0]  # (score, target) -> value
@@ -145,7 +148,7 @@ def probe_markdown(table: pd.DataFrame) -> str:
 
     def counts(values: pd.Series) -> str:
         return ", ".join(
-            f"{t.replace('_', ' ')} {values['n_train', t]:.0f} / {values['n_test', t]:.0f}" for t in TARGETS
+            f"{t.replace('_', ' ')} {values['n_train', t]:.0f} / {values['n_val', t]:.0f}" for t in TARGETS
         )
 
     lines = [
@@ -167,9 +170,10 @@ def probe_markdown(table: pd.DataFrame) -> str:
         row("chance (all instances)", pipeline, "chance"),
     ]
     return (
-        "Linear probes of the language feature: test accuracy at naming the most fragile, the densest and "
-        "the preferred part of held-out instances (ties left out; preferred only where a preference is given).\n\n"
+        "Linear probes of the language feature: accuracy at naming the most fragile, the densest and "
+        "the preferred part of held-out validation instances, their objects unseen in training "
+        "(ties left out; preferred only where a preference is given).\n\n"
         + "\n".join(lines)
-        + f"\n\nTrain / test instances: sweep subset {counts(configured)}; "
+        + f"\n\nTrain / validation instances: sweep subset {counts(configured)}; "
         f"all instances {counts(pipeline)}.\n"
     )

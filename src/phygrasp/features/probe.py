@@ -7,19 +7,19 @@ import numpy as np
 from phygrasp.rng import rng_for
 
 
-def linear_probe(features: np.ndarray, labels, split, max_iter: int = 2000) -> dict:
+def linear_probe(features: np.ndarray, labels, split, max_iter: int = 2000, held_out: str = "test") -> dict:
     """Standardised multinomial logistic regression fitted on rows with split == "train", scored
-    on split == "test". Returns accuracy, chance (the test frequency of the most frequent train
-    label), macro-averaged per-class recall and the row counts."""
+    on split == ``held_out``. Returns accuracy, chance (the held-out frequency of the most frequent
+    train label), macro-averaged per-class recall and the row counts (n_test: the held-out rows)."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
 
     x = np.asarray(features, np.float32)
     y, split = np.asarray(labels), np.asarray(split)
-    tr, te = split == "train", split == "test"
+    tr, te = split == "train", split == held_out
     if tr.sum() == 0 or te.sum() == 0 or len(np.unique(y[tr])) < 2:
-        raise ValueError("linear_probe needs train and test rows and at least two train classes")
+        raise ValueError(f"linear_probe needs train and {held_out} rows and at least two train classes")
     clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=max_iter))
     clf.fit(x[tr], y[tr])
     pred = clf.predict(x[te])

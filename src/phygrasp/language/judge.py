@@ -221,10 +221,16 @@ def judge_report(splits: pa.Table, instances: pa.Table, cfg: dict, seed: int) ->
     return report
 
 
+# the splits judged, each on its own: the test set's hard set is scored, the validation set's is
+# read by the choices made by comparing runs (issue 36), which never read the test set
+JUDGED_SPLITS = ("test", "val")
+
+
 def judge_hard_set(
     splits: pa.Table, language: pa.Table, instances: pa.Table, cfg: dict, seed: int, cache_dir: Path | None
 ) -> pa.Table:
-    """``splits`` (from :func:`split_instances`) with the test set judged and ``hard`` set.
+    """``splits`` (from :func:`split_instances`) with the test and the validation set judged, each
+    on its own (JUDGED_SPLITS; the rules judge's hard set is the top fraction of each), and ``hard`` set.
 
     ``language``: LANGUAGE rows (the summaries judged by LLM backends); ``instances``: INSTANCES
     rows (the rules judge's physics, and paragraphs for instances without a usable summary).
@@ -232,30 +238,31 @@ def judge_hard_set(
     s = settings(cfg)
     kind = s["hard_set"]["backend"]
     out = splits.select(SPLITS.names).to_pydict()
-    test = [i for i, split in enumerate(out["split"]) if split == "test"]
-    test_ids = [out["instance_id"][i] for i in test]
     row_of = {t: i for i, t in enumerate(instances.column("instance_id").to_pylist())}
-    missing = [t for t in test_ids if t not in row_of]
-    if missing:
-        raise ValueError(f"{len(missing)} test instances absent from the instances table, e.g. {missing[0]}")
-    test_rows = instances.take(pa.array([row_of[t] for t in test_ids], pa.int64()))
-    if kind == "rules":
-        hard, scores = _rules_judge(test_rows, test_ids, s["hard_set"], seed)
-        answers = ["A" if h else "B" for h in hard]
-        replies, judged_scores = [None] * len(test), scores.tolist()
-    else:
-        columns = (language.column(c).to_pylist() for c in ("instance_id", "summary", "status"))
-        summaries = {i: sm for i, sm, st in zip(*columns) if not st.startswith("failed")}
-        descriptions = [summaries.get(t) or paragraph(row) for t, row in zip(test_ids, test_rows.to_pylist())]
-        answers, replies = _llm_judge(descriptions, s, cache_dir)
-        hard = np.array([a == "A" for a in answers], dtype=bool)
-        judged_scores = [None] * len(test)
-    for j, i in enumerate(test):
-        out["hard"][i] = bool(hard[j])
-        out["judge_answer"][i] = answers[j]
-        out["judge_backend"][i] = kind
-        out["judge_score"][i] = judged_scores[j]
-        out["judge_reply"][i] = replies[j]
-    counts = {a: answers.count(a) for a in sorted(set(answers))}
-    log.info("judged %d test instances with %s: %s; hard set %d", len(test), kind, counts, int(hard.sum()))
+    for name in JUDGED_SPLITS:
+        judged = [i for i, split in enumerate(out["split"]) if split == name]
+        ids = [out["instance_id"][i] for i in judged]
+        missing = [t for t in ids if t not in row_of]
+        if missing:
+            raise ValueError(f"{len(missing)} {name} instances absent from the instances table, e.g. {missing[0]}")
+        rows = instances.take(pa.array([row_of[t] for t in ids], pa.int64()))
+        if kind == "rules":
+            hard, scores = _rules_judge(rows, ids, s["hard_set"], seed)
+            answers = ["A" if h else "B" for h in hard]
+            replies, judged_scores = [None] * len(judged), scores.tolist()
+        else:
+            columns = (language.column(c).to_pylist() for c in ("instance_id", "summary", "status"))
+            summaries = {i: sm for i, sm, st in zip(*columns) if not st.startswith("failed")}
+            descriptions = [summaries.get(t) or paragraph(row) for t, row in zip(ids, rows.to_pylist())]
+            answers, replies = _llm_judge(descriptions, s, cache_dir)
+            hard = np.array([a == "A" for a in answers], dtype=bool)
+            judged_scores = [None] * len(judged)
+        for j, i in enumerate(judged):
+            out["hard"][i] = bool(hard[j])
+            out["judge_answer"][i] = answers[j]
+            out["judge_backend"][i] = kind
+            out["judge_score"][i] = judged_scores[j]
+            out["judge_reply"][i] = replies[j]
+        counts = {a: answers.count(a) for a in sorted(set(answers))}
+        log.info("judged %d %s instances with %s: %s; hard set %d", len(judged), name, kind, counts, int(hard.sum()))
     return pa.table(out, schema=SPLITS)
