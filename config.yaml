@@ -96,7 +96,7 @@ network:
   epochs: 14
 
 evaluation:
-  baselines: [analytical, physics_blind, contact_graspnet, vgn]
+  baselines: [analytical, physics_blind, check_random, check_centroid, contact_graspnet, vgn]
   top_k: 5
   contact_graspnet:
     max_objects: 20        # Contact-GraspNet costs ~25 s per object on a CPU: a seeded subset of test objects

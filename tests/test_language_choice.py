@@ -1,5 +1,5 @@
-"""The language-choice table: each retrained full model's top-1 and SIM on the same test set, its
-gap to w/o Language, and the probe of the same (layer, pooling) beside it."""
+"""The language-choice table: each retrained full model's top-1 and SIM on the same validation
+set (never the test set), its gap to w/o Language, and the probe of the same (layer, pooling) beside it."""
 
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ from phygrasp import metrics
 from phygrasp.evaluation.language_choice import NO_LANGUAGE, choice_rows, write_language_choice
 from phygrasp.schemas import PREDICTED_AFFORDANCE, SIM_TRIALS
 
-TEST = ["t0", "t1", "t2", "t3"]  # t0, t1 hard
+TEST = ["t0", "t1", "t2", "t3"]  # the scored (validation) instances; t0, t1 in its hard set
 SPLITS = pd.DataFrame(
     {
         "instance_id": ["a", "b", "c", *TEST],
-        "split": ["train", "train", "val", *["test"] * 4],
+        "split": ["train", "train", "test", *["val"] * 4],
         "hard": [False, False, False, True, True, False, False],
     }
 )
@@ -106,5 +106,21 @@ def test_the_sweep_probe_of_the_same_layer_and_pooling_stands_beside_it(rows, tm
     text = md.read_text()
     assert "| layer 19, mean (configured: the main run's PhyGrasp) | 0.400 / 0.500 / n/a | 75.0 [" in text
     assert "| w/o Language (neutral sentence) |  | 50.0 [" in text and "| +25.0 |" in text
-    assert "test set (4 instances, hard set 2)" in text
+    assert "validation set (4 instances of objects unseen in training, its hard set 2)" in text
     assert pd.read_csv(csv).choice.tolist() == ["19-mean", "6-last", NO_LANGUAGE]
+
+
+def test_a_trial_on_an_instance_outside_the_validation_set_is_refused(rows):
+    uniform = [0.25] * 4
+    truth = pa.table({"instance_id": TEST, "affordance": [TRUTH_MAP] * 4})
+    on_test = pa.concat_tables([trials("1111", "full@19-mean"), trials("1", "full@19-mean").slice(0, 1)])
+    on_test = on_test.set_column(0, "instance_id", pa.array([*TEST, "c"]))  # "c" is a test instance
+    with pytest.raises(ValueError, match="outside the val set"):
+        choice_rows(
+            {"19-mean": on_test, NO_LANGUAGE: trials("0000", "nl")},
+            {"19-mean": maps({}), NO_LANGUAGE: maps({i: uniform for i in TEST})},
+            truth,
+            SPLITS,
+            "19-mean",
+            None,
+        )

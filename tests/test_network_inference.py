@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from phygrasp.grasps.partners import admissible_partners, anchors_nms, diverse_top, resolve_cfg
 from phygrasp.gripper import Gripper
 from phygrasp.network import BridgeData, predict_pairs, train_bridge
-from phygrasp.network.inference import admissible_partners, anchors_nms, resolve_cfg
 from phygrasp.network.synthetic import make_tables
 from phygrasp.schemas import PREDICTED_AFFORDANCE, PREDICTIONS
 
@@ -84,8 +84,6 @@ def test_unknown_inference_key_is_refused():
 
 
 def test_diverse_top_prefers_pairs_without_shared_points():
-    from phygrasp.network.inference import diverse_top
-
     xyz = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0.1, 0.1, 0], [0, 0.2, 0], [0.1, 0.2, 0]], float)
     i = np.array([0, 2, 1, 4])
     j = np.array([1, 1, 0, 5])  # pair 1 shares point 1 with pair 0; pair 2 repeats pair 0 reversed

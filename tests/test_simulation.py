@@ -432,7 +432,7 @@ def test_decompose_objects_fills_the_cache_once_for_every_later_trial(tmp_path, 
     assert len(calls) == 2 and all(f.exists() for f in files)  # the trial's lookup is a cache hit
 
 
-def test_simulated_objects_are_the_objects_with_a_test_instance():
+def test_simulated_objects_are_the_objects_with_a_test_or_validation_instance():
     import pyarrow as pa
 
     from phygrasp.evaluation import evaluation_ids, simulated_object_ids
@@ -444,5 +444,5 @@ def test_simulated_objects_are_the_objects_with_a_test_instance():
             "split": ["train", "test", "val", "train", "train"],
         }
     )
-    assert simulated_object_ids(splits) == {"a"}
+    assert simulated_object_ids(splits) == {"a", "b"}  # test and validation objects, never training-only ones
     assert {i.split(":")[0] for i in evaluation_ids(splits, None, 0)} <= simulated_object_ids(splits)

@@ -189,7 +189,7 @@ def test_the_analyses_switched_on_over_a_finished_run_add_their_jobs_only(ci_run
         f"{step}_{kind}"
         for step in ("train_bridge", "predict_grasps", "simulate_top1")
         for kind in ("fraction", "choice")
-    } | {"plot_scaling_curve", "compare_language_choices"}
+    } | {"predict_grasps_val", "simulate_top1_val", "plot_scaling_curve", "compare_language_choices"}
     assert {"plot_scaling_curve", "compare_language_choices"} <= rules
     # no feature, model or table of the default run is redone; `all`, the target rule without
     # outputs, is planned whenever any job is

@@ -1,5 +1,6 @@
-# Baselines: the analytical planner (upper bound), physics-blind analytical, Contact-GraspNet and
-# VGN rank pairs on the test instances (PhyGrasp's are the network stage's predictions).
+# Baselines: the analytical planner (upper bound), physics-blind analytical, the learning-free
+# check controls (check_random, check_centroid), Contact-GraspNet and VGN rank pairs on the test
+# instances (PhyGrasp's are the network stage's predictions).
 
 
 rule rank_analytical:
@@ -42,6 +43,31 @@ rule rank_physics_blind:
         seed=config["seed"],
     script:
         "../scripts/rank_physics_blind.py"
+
+
+# the learning-free controls: inference's partner rules and pair check, no network
+# (phygrasp.baselines.check_controls); already checked, so simulate_grasps does not check them again
+rule rank_check_control:
+    input:
+        clouds="results/clouds/shard-{shard}.parquet",
+        instances="results/instances/shard-{shard}.parquet",
+        splits="results/splits/splits.parquet",
+    output:
+        "results/methods/{control}/shard-{shard}.parquet",
+    log:
+        "results/logs/baselines/rank_check_control-{control}-{shard}.log",
+    benchmark:
+        "results/benchmarks/baselines/rank_check_control-{control}-{shard}.tsv"
+    wildcard_constraints:
+        control="check_random|check_centroid",
+    conda:
+        "../envs/core.yaml"
+    params:
+        inference=config["inference"],
+        gripper=config["gripper"],
+        seed=config["seed"],
+    script:
+        "../scripts/rank_check_control.py"
 
 
 rule rank_contact_graspnet:

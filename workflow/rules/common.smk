@@ -49,6 +49,11 @@ CHECKED_BASELINES = [m for m in LEARNED if m not in PHYGRASP] if PAIR_CHECK["ena
 UNCHECKED_SUFFIX = "_unchecked"
 UNCHECKED = [m + UNCHECKED_SUFFIX for m in LEARNED] if PAIR_CHECK["enabled"] and EVAL["compare_pair_check"] else []
 METHODS = EVAL["baselines"] + list(PHYGRASP) + UNCHECKED
+# the full model fed another text (predict_grasps_counterfactual) -> that text; simulated like a
+# method for the steering table only, never a row of Tables I / III or the trial outcomes
+COUNTERFACTUAL_METHODS = (
+    {"phygrasp_sibling_text": "sibling", "phygrasp_neutral_text": "neutral"} if "full" in NET["variants"] else {}
+)
 SIM_PARAMS = STAGE_PARAMS["simulation"]
 CGN = STAGE_PARAMS["contact_graspnet"]
 # what a network job reads (train_bridge, predict_grasps and their copies)
@@ -109,7 +114,10 @@ def warn_label_errors():
 
 def method_pairs(wildcards):
     """A method's ranked pairs: the network's predictions (PHYGRASP methods; unchecked ones from
-    predict_grasps_unchecked), or a baseline's shard (checked or not, the same file)."""
+    predict_grasps_unchecked; COUNTERFACTUAL_METHODS from predict_grasps_counterfactual), or a
+    baseline's shard (checked or not, the same file)."""
+    if wildcards.method in COUNTERFACTUAL_METHODS:
+        return f"results/predictions-{COUNTERFACTUAL_METHODS[wildcards.method]}-text/full/test.parquet"
     method = wildcards.method.removesuffix(UNCHECKED_SUFFIX)
     if method in PHYGRASP:
         root = "predictions-unchecked" if wildcards.method != method else "predictions"
@@ -118,18 +126,19 @@ def method_pairs(wildcards):
 
 
 def language_choice_inputs(wildcards):
-    """The retrained models' trials and maps, and the main run's: the configured feature (its
-    full model) and w/o Language; a function, so that a run without those variants never asks."""
+    """The retrained models' validation trials and maps, and the main run's on validation: the
+    configured feature (its full model) and w/o Language; a function, so that a run without those
+    variants never asks."""
     return dict(
         trials=[
             path for c in CHOICES for path in shard_paths(f"results/language_choice/{c}/full/sim-{{shard}}.parquet")
         ],
         maps=[f"results/language_choice/{c}/full/affordance.parquet" for c in CHOICES],
-        configured_trials=f"results/sim/{METHOD_OF['full']}/trials.parquet",
-        configured_maps="results/predictions/full/affordance.parquet",
+        configured_trials=shard_paths("results/validation/full/sim-{shard}.parquet"),
+        configured_maps="results/validation/full/affordance.parquet",
         configured_features=shard_paths("results/features/language/shard-{shard}.parquet")[0],
-        no_language_trials=f"results/sim/{METHOD_OF['no_language']}/trials.parquet",
-        no_language_maps="results/predictions/no_language/affordance.parquet",
+        no_language_trials=shard_paths("results/validation/no_language/sim-{shard}.parquet"),
+        no_language_maps="results/validation/no_language/affordance.parquet",
     )
 
 
@@ -245,7 +254,14 @@ JOB_SIZES = {
     # train_bridge's data in 4.5 copies (fitted: 4.1 copies for 943-1,092 MiB on the default config,
     # 600-681 MiB on ten objects); 0.1 CPU-s per test instance (38-63 CPU-s there, 0.05-0.09)
     **dict.fromkeys(
-        ["predict_grasps", "predict_grasps_unchecked", "predict_grasps_fraction", "predict_grasps_choice"],
+        [
+            "predict_grasps",
+            "predict_grasps_unchecked",
+            "predict_grasps_val",
+            "predict_grasps_counterfactual",
+            "predict_grasps_fraction",
+            "predict_grasps_choice",
+        ],
         JobSize(
             mem_mb=680,
             mem_mb_per_object=4.5 * BRIDGE_OBJECT_MB,

@@ -1,7 +1,8 @@
 # Which language feature to feed the network, judged by the network: the full model retrained on
-# the feature of other layers and poolings, top-1 simulated and its maps scored on the same test
-# set, each against the main run's w/o Language (features.language_choice; the configured
-# feature is the main run's full model). Their features come from extract_language's one pass.
+# the feature of other layers and poolings, top-1 simulated and its maps scored on the validation
+# set (never the test set: the table drives a default), each against the main run's w/o Language
+# (features.language_choice; the configured feature is the main run's full model, both predicted
+# on validation by predict_grasps_val). Their features come from extract_language's one pass.
 
 
 wildcard_constraints:
@@ -31,19 +32,25 @@ use rule predict_grasps as predict_grasps_choice with:
         **CHOICE_DATA,
         model="results/language_choice/{choice}/{variant}/model",
     output:
-        pairs="results/language_choice/{choice}/{variant}/test.parquet",
+        pairs="results/language_choice/{choice}/{variant}/val.parquet",
         maps="results/language_choice/{choice}/{variant}/affordance.parquet",
     log:
         "results/logs/language_choice/predict_grasps_choice-{choice}-{variant}.log",
     benchmark:
         "results/benchmarks/language_choice/predict_grasps_choice-{choice}-{variant}.tsv"
     priority: 0
+    params:
+        inference=config["inference"],
+        gripper=config["gripper"],
+        device=NET["device"],
+        text="own",
+        split="val",
 
 
 use rule simulate_grasps as simulate_top1_choice with:
     input:
         **SIM_SHARD_DATA,
-        pairs="results/language_choice/{choice}/{variant}/test.parquet",
+        pairs="results/language_choice/{choice}/{variant}/val.parquet",
     output:
         "results/language_choice/{choice}/{variant}/sim-{shard}.parquet",
     log:

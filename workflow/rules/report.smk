@@ -122,6 +122,45 @@ rule plot_success_rates:
 ALL_TARGETS += rules.plot_affordance_comparison.output + rules.plot_success_rates.output
 
 
+# Does the language steer the grasp? The full model fed its sibling's text or the neutral sentence
+# (predict_grasps_counterfactual), simulated on the instance's own physics (evaluation.steering).
+rule make_steering_table:
+    input:
+        matched_trials="results/sim/phygrasp/trials.parquet",
+        sibling_trials="results/sim/phygrasp_sibling_text/trials.parquet",
+        neutral_trials="results/sim/phygrasp_neutral_text/trials.parquet",
+        no_language_trials="results/sim/phygrasp_no_language/trials.parquet",
+        matched_pairs="results/predictions/full/test.parquet",
+        sibling_pairs="results/predictions-sibling-text/full/test.parquet",
+        neutral_pairs="results/predictions-neutral-text/full/test.parquet",
+        no_language_pairs="results/predictions/no_language/test.parquet",
+        matched_maps="results/predictions/full/affordance.parquet",
+        sibling_maps="results/predictions-sibling-text/full/affordance.parquet",
+        neutral_maps="results/predictions-neutral-text/full/affordance.parquet",
+        grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
+        instances=shard_paths("results/instances/shard-{shard}.parquet"),
+        clouds=shard_paths("results/clouds/shard-{shard}.parquet"),
+        splits="results/splits/splits.parquet",
+    output:
+        report(multiext("results/tables/steering", ".csv", ".md"), caption="../report/steering.rst", category="Tables"),
+    log:
+        "results/logs/report/make_steering_table.log",
+    benchmark:
+        "results/benchmarks/report/make_steering_table.tsv"
+    conda:
+        "../envs/core.yaml"
+    params:
+        seed=config["seed"],  # predict_grasps_counterfactual's: the same siblings are redrawn
+        top_k=EVAL["top_k"],
+    script:
+        "../scripts/make_steering_table.py"
+
+
+if {"full", "no_language"} <= set(NET["variants"]):
+
+    ALL_TARGETS += rules.make_steering_table.output
+
+
 rule summarise_results:
     input:
         tables=expand(

@@ -1,5 +1,7 @@
 # The data-scaling curve: network variants retrained on nested fractions of the training set,
-# top-1 simulated on the same test set (network.scaling; the full set is the main run's).
+# top-1 simulated on the same validation set (network.scaling; the full set is the main run's
+# models, predicted on validation by predict_grasps_val): it sizes the dataset and the training,
+# so it never reads the test set.
 
 SCALING = NET["scaling"]
 SCALED = [v for v in SCALING["variants"] if v in NET["variants"]] if SCALING["enabled"] else []
@@ -29,19 +31,25 @@ use rule predict_grasps as predict_grasps_fraction with:
         **BRIDGE_DATA,
         model="results/scaling/{variant}/{fraction}/model",
     output:
-        pairs="results/scaling/{variant}/{fraction}/test.parquet",
+        pairs="results/scaling/{variant}/{fraction}/val.parquet",
         maps="results/scaling/{variant}/{fraction}/affordance.parquet",
     log:
         "results/logs/scaling/predict_grasps_fraction-{variant}-{fraction}.log",
     benchmark:
         "results/benchmarks/scaling/predict_grasps_fraction-{variant}-{fraction}.tsv"
     priority: 0
+    params:
+        inference=config["inference"],
+        gripper=config["gripper"],
+        device=NET["device"],
+        text="own",
+        split="val",
 
 
 use rule simulate_grasps as simulate_top1_fraction with:
     input:
         **SIM_SHARD_DATA,
-        pairs="results/scaling/{variant}/{fraction}/test.parquet",
+        pairs="results/scaling/{variant}/{fraction}/val.parquet",
     output:
         "results/scaling/{variant}/{fraction}/sim-{shard}.parquet",
     log:
@@ -64,8 +72,8 @@ rule plot_scaling_curve:
             shard_paths(f"results/scaling/{v}/{f}/sim-{{shard}}.parquet") for v in SCALED for f in SCALING["fractions"]
         ],
         maps=[f"results/scaling/{v}/{f}/affordance.parquet" for v in SCALED for f in SCALING["fractions"]],
-        full_trials=[f"results/sim/{METHOD_OF[v]}/trials.parquet" for v in SCALED],
-        full_maps=[f"results/predictions/{v}/affordance.parquet" for v in SCALED],
+        full_trials=[shard_paths(f"results/validation/{v}/sim-{{shard}}.parquet") for v in SCALED],
+        full_maps=[f"results/validation/{v}/affordance.parquet" for v in SCALED],
         grasps=shard_paths("results/grasps/shard-{shard}.parquet"),
         splits="results/splits/splits.parquet",
     output:

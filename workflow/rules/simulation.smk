@@ -6,14 +6,14 @@ DECOMPOSITION_PARAMS = STAGE_PARAMS["decomposition"]
 
 
 wildcard_constraints:
-    method="|".join(METHODS),
+    method="|".join(METHODS + list(COUNTERFACTUAL_METHODS)),
 
 
 rule decompose_objects:
     input:
         objects="results/objects/shard-{shard}.parquet",
         meshes="results/objects/meshes/shard-{shard}",
-        splits="results/splits/splits.parquet",  # only objects with a test instance are simulated
+        splits="results/splits/splits.parquet",  # only objects with a test or validation instance are simulated
     output:
         directory("results/sim/hulls/shard-{shard}"),
     log:
@@ -41,7 +41,9 @@ rule simulate_grasps:
     conda:
         "../envs/core.yaml"
     params:
-        from_predictions=lambda wildcards: wildcards.method.removesuffix(UNCHECKED_SUFFIX) in PHYGRASP,
+        from_predictions=lambda wildcards: (
+            wildcards.method.removesuffix(UNCHECKED_SUFFIX) in PHYGRASP or wildcards.method in COUNTERFACTUAL_METHODS
+        ),
         pair_check=lambda wildcards: PAIR_CHECK if wildcards.method in CHECKED_BASELINES else None,
         method=lambda wildcards: wildcards.method,
         simulation=SIM_PARAMS,
@@ -50,6 +52,27 @@ rule simulate_grasps:
         stop_after_success=EVAL["stop_after_success"],
     script:
         "../scripts/simulate_grasps.py"
+
+
+# the main run's models on validation, top-1 (predict_grasps_val): the analyses that drive a choice
+use rule simulate_grasps as simulate_top1_val with:
+    input:
+        **SIM_SHARD_DATA,
+        pairs="results/validation/{variant}/val.parquet",
+    output:
+        "results/validation/{variant}/sim-{shard}.parquet",
+    log:
+        "results/logs/simulation/simulate_top1_val-{variant}-{shard}.log",
+    benchmark:
+        "results/benchmarks/simulation/simulate_top1_val-{variant}-{shard}.tsv"
+    params:
+        from_predictions=True,
+        pair_check=None,
+        method=lambda wildcards: f"{wildcards.variant}@val",
+        simulation=SIM_PARAMS,
+        gripper=config["gripper"],
+        top_k=1,
+        stop_after_success=EVAL["stop_after_success"],
 
 
 rule merge_trials:

@@ -17,11 +17,11 @@ with job(smk, "compare_language_choices") as run:
     info = read_language_features(i.configured_features)[2]  # the layer a null features.language.layer resolved to
     configured = f"{info['layer']}-{next(k for k, v in POOLINGS.items() if v == info['pooling'])}"
     trials[configured], maps[configured] = (
-        read_table(i.configured_trials, SIM_TRIALS),
+        read_tables(i.configured_trials, SIM_TRIALS),
         read_table(i.configured_maps, PREDICTED_AFFORDANCE),
     )
     trials[NO_LANGUAGE], maps[NO_LANGUAGE] = (
-        read_table(i.no_language_trials, SIM_TRIALS),
+        read_tables(i.no_language_trials, SIM_TRIALS),
         read_table(i.no_language_maps, PREDICTED_AFFORDANCE),
     )
     splits = read_table(i.splits, SPLITS).to_pandas()
@@ -29,7 +29,7 @@ with job(smk, "compare_language_choices") as run:
         i.grasps,
         GRASPS,
         columns=["instance_id", "affordance"],
-        keep_ids=list(splits[splits.split == "test"].instance_id),
+        keep_ids=list(splits[splits.split == "val"].instance_id),
     )
     rows = choice_rows(trials, maps, truth, splits, configured, pd.read_csv(i.probes) if i.probes else None)
     log_parent_artifacts(write_language_choice(rows, Path(smk.output.table[0]).with_suffix("")))

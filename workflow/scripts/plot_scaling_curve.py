@@ -14,11 +14,16 @@ with job(smk, "plot_scaling_curve") as run:
         tuple(k): read_tables(i.trials[n * n_shards : (n + 1) * n_shards], SIM_TRIALS) for n, k in enumerate(p.points)
     }
     maps = {tuple(k): read_table(path, PREDICTED_AFFORDANCE) for k, path in zip(p.points, i.maps)}
-    for variant, t, m in zip(p.variants, i.full_trials, i.full_maps):  # the whole training set: the main run
-        trials[(variant, 1.0)], maps[(variant, 1.0)] = read_table(t, SIM_TRIALS), read_table(m, PREDICTED_AFFORDANCE)
-    test_ids = list(splits[splits.split == "test"].instance_id)
-    truth = read_tables(i.grasps, GRASPS, columns=["instance_id", "affordance"], keep_ids=test_ids)
-    points = scaling_points(trials, maps, truth, splits, int((splits.split == "train").sum()))
+    per_variant = len(i.full_trials) // len(p.variants)  # the whole training set: the main run's models
+    for n, (variant, m) in enumerate(zip(p.variants, i.full_maps)):
+        shards = i.full_trials[n * per_variant : (n + 1) * per_variant]
+        trials[(variant, 1.0)], maps[(variant, 1.0)] = (
+            read_tables(shards, SIM_TRIALS),
+            read_table(m, PREDICTED_AFFORDANCE),
+        )
+    val_ids = list(splits[splits.split == "val"].instance_id)
+    truth = read_tables(i.grasps, GRASPS, columns=["instance_id", "affordance"], keep_ids=val_ids)
+    points = scaling_points(trials, maps, truth, splits, int((splits.split == "train").sum()), "val")
     paths = [*write_scaling(points, Path(smk.output.table[0]).with_suffix("")), plot_scaling(points, smk.output.figure)]
     log_parent_artifacts(paths)
     run.log_metrics(

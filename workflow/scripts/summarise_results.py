@@ -18,6 +18,11 @@ with job(smk, "summarise_results") as run:
         "instances": sum(pq.read_metadata(p).num_rows for p in smk.input.instances),
         "labelled instances": len(splits),
         "test instances": len(test),
+        "test objects": test.object_id.nunique(),
+        # 0 with the object split: the test objects are unseen; the instance split shares nearly all
+        "test objects with training instances": len(
+            set(test.object_id) & set(splits.object_id[splits.split == "train"])
+        ),
         "hard-set instances": int(test.hard.sum()),
     }
     tables = {Path(p).stem: Path(p) for p in smk.input.tables}

@@ -9,6 +9,9 @@ scenarios.scenario_objects(root, seed, n_variants) / scenario_instances(objects)
                                                                    -> (INSTANCES, texts)
 tables.table_rows(methods)                                         -> (Table I rows, Table III rows)
 tables.write_tables(trials, sets, out_dir, ...)                    -> (csv / md / tex paths, metrics)
+steering.steering_rows(trials, pairs, maps, truth, splits, instances, clouds, seed, top_k)
+                                                                   -> the counterfactual language table
+steering.write_steering(rows, out_stem)                            -> [csv, md]
 evaluation_ids(splits, max_objects, seed) / simulated_object_ids(splits)
 """
 
@@ -31,5 +34,7 @@ def evaluation_ids(splits, max_objects: int | None, seed: int) -> list[str]:
 
 def simulated_object_ids(splits) -> set[str]:
     """The objects any simulated trial can touch: those with a test instance (every method ranks
-    test instances only), so only their parts need a convex decomposition."""
-    return {r["object_id"] for r in splits.select(["object_id", "split"]).to_pylist() if r["split"] == "test"}
+    test instances) or a validation one (the analyses that drive a choice simulate on it), so
+    only their parts need a convex decomposition."""
+    rows = splits.select(["object_id", "split"]).to_pylist()
+    return {r["object_id"] for r in rows if r["split"] in ("test", "val")}

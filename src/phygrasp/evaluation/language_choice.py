@@ -1,7 +1,9 @@
 """Which language feature the network should get, judged by what the network does with it: the
 full model retrained on the feature of each (layer, pooling) choice, top-1 simulated and its maps
-scored on the main run's test set, each beside w/o Language (the main run's no_language model,
-whose input is the same neutral sentence whatever the choice). The gap to w/o Language is what
+scored on the validation set (the configured feature's and w/o Language's models are the main
+run's, predicted on validation too), each beside w/o Language (the main run's no_language model,
+whose input is the same neutral sentence whatever the choice). The table drives a default choice,
+so it never reads the test set (``scaling_points`` refuses a trial of another split). The gap to w/o Language is what
 the choice buys; the probes of the same (layer, pooling) from probe_language stand beside it.
 
     choice_rows(trials, maps, truth, splits, configured, probes)  -> DataFrame, a row per choice, then w/o Language
@@ -42,7 +44,7 @@ def choice_rows(
     (``probe_<target>``; NaN where ``probes``, probe_language's table, has no such row or is None)."""
     keyed = {(name, 1.0): t for name, t in trials.items()}
     points = scaling_points(
-        keyed, {(name, 1.0): m for name, m in maps.items()}, truth, splits, int((splits.split == "train").sum())
+        keyed, {(name, 1.0): m for name, m in maps.items()}, truth, splits, int((splits.split == "train").sum()), "val"
     ).drop(columns="fraction")
     rows = points.rename(columns={"variant": "choice"}).set_index("choice")
     for score in SCORES:
@@ -109,8 +111,9 @@ def write_language_choice(rows: pd.DataFrame, out_stem: Path) -> list[Path]:
     md = out_stem.with_suffix(".md")
     md.write_text(
         "The full network retrained on each language feature, against w/o Language (gap: the score minus "
-        f"w/o Language's; top-1 in percentage points). Same {n['n_train']} training instances, test set "
-        f"({n['general_top1_n']} instances, hard set {n['hard_top1_n']}) and simulator for every row; "
-        "probes: probe_language's sweep accuracies for the same layer and pooling.\n\n" + "\n".join(lines) + "\n"
+        f"w/o Language's; top-1 in percentage points). Same {n['n_train']} training instances, validation set "
+        f"({n['general_top1_n']} instances of objects unseen in training, its hard set {n['hard_top1_n']}) and "
+        "simulator for every row; the test set is not read. Probes: probe_language's sweep accuracies "
+        "(validation) for the same layer and pooling.\n\n" + "\n".join(lines) + "\n"
     )
     return [csv, md]

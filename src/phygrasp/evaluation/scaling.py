@@ -1,8 +1,9 @@
 """The data-scaling curve: PhyGrasp variants trained on nested fractions of the training set
-(``BridgeData.with_train_fraction``) and scored on the same test set, top-1 in the simulator and
-SIM of the predicted maps.
+(``BridgeData.with_train_fraction``) and scored on the same validation set, top-1 in the
+simulator and SIM of the predicted maps. It is read to choose the dataset's size and the
+training budget, so, like every comparison that drives a choice, it never reads the test set.
 
-    scaling_points(trials, maps, truth, splits, n_train)  -> DataFrame (one row per variant, fraction)
+    scaling_points(trials, maps, truth, splits, n_train, split)  -> DataFrame (one row per variant, fraction)
     write_scaling(points, out_stem)                       -> [csv, md]
     plot_scaling(points, out_path)                        -> Path
 """
@@ -27,12 +28,20 @@ def scaling_points(
     truth: pa.Table,
     splits: pd.DataFrame,
     n_train: int,
+    split: str = "val",
 ) -> pd.DataFrame:
     """Rows (variant, fraction, n_train, general/hard top-1 rate, lo, hi, n, and the mean SIM on
-    the test set and on its hard set) from SIM_TRIALS ``trials`` and PREDICTED_AFFORDANCE ``maps``
-    keyed on (variant, fraction); ``truth`` holds the ground-truth maps (instance_id, affordance)."""
-    test = splits[splits.split == "test"]
-    sets = {"general": sorted(test.instance_id), "hard": sorted(test[test.hard].instance_id)}
+    the ``split`` set and on its hard set) from SIM_TRIALS ``trials`` and PREDICTED_AFFORDANCE
+    ``maps`` keyed on (variant, fraction); ``truth`` holds the ground-truth maps (instance_id,
+    affordance). A trial or map of an instance outside the ``split`` set is an error: a table
+    that drives a choice must not have read another split."""
+    scored_set = splits[splits.split == split]
+    sets = {"general": sorted(scored_set.instance_id), "hard": sorted(scored_set[scored_set.hard].instance_id)}
+    allowed = set(sets["general"])
+    for key, table in [*trials.items(), *maps.items()]:
+        outside = set(table.column("instance_id").to_pylist()) - allowed
+        if outside:
+            raise ValueError(f"{key}: {len(outside)} instances outside the {split} set, e.g. {sorted(outside)[0]}")
     rows = []
     for (variant, fraction), t in sorted(trials.items()):
         row = {"variant": variant, "fraction": fraction, "n_train": int(np.ceil(fraction * n_train))}
@@ -64,7 +73,8 @@ def write_scaling(points: pd.DataFrame, out_stem: Path) -> list[Path]:
     md = out_stem.with_suffix(".md")
     md.write_text(
         "# Data-scaling curve: top-1 simulated success and SIM against training-set size\n\n"
-        "Same test set and simulator for every point; fractions are nested seeded subsets of the training instances.\n\n"
+        "Scored on the validation set (its objects unseen in training; the hard set the same rules' top share of it), "
+        "the same simulator for every point; fractions are nested seeded subsets of the training instances.\n\n"
         + "\n".join(lines)
         + "\n"
     )

@@ -33,6 +33,8 @@ Z95 = 1.959963984540054
 NAMES = {
     "analytical": "Analytical (upper bound)",
     "physics_blind": "Physics-blind analytical",
+    "check_random": "Random pair passing the check (no learning)",
+    "check_centroid": "Pair nearest the centroid passing the check (no learning)",
     "contact_graspnet": "Contact-GraspNet (ACRONYM weights)",
     "vgn": "VGN (retrained on our data)",
     "phygrasp": "PhyGrasp",
@@ -41,8 +43,9 @@ NAMES = {
     "phygrasp_no_language": "w/o Language",
 }
 UNCHECKED_SUFFIX = "_unchecked"  # a learned method simulated without the cloud-only pair check
-# the rows of Tables I and III in the paper's order (a run's tables keep the methods it simulated)
-TABLE_I_ROWS = ["analytical", "physics_blind", "contact_graspnet", "vgn", "phygrasp"]
+# the rows of Tables I and III in the paper's order, Table I's learning-free check controls after the
+# analytical planners (a run's tables keep the methods it simulated)
+TABLE_I_ROWS = ["analytical", "physics_blind", "check_random", "check_centroid", "contact_graspnet", "vgn", "phygrasp"]
 TABLE_III_ROWS = ["phygrasp_no_local", "phygrasp_no_global", "phygrasp_no_language", "phygrasp"]
 NAMES |= {m + UNCHECKED_SUFFIX: f"{NAMES[m]}, no pair check" for m in ("contact_graspnet", "vgn", "phygrasp")}
 AFFORDANCE_NAMES = {**NAMES, "physics_blind": "Physics-blind analytical map"}

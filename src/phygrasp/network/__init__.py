@@ -3,6 +3,8 @@
 data.BridgeData / data.bridge_inputs(xyz, normals, global, local, language, neutral)  (one query)
 train.train_bridge(...)                 a trained model folder
 inference.predict_pairs(...)            ranked pairs and affordance maps
+counterfactual.sibling_map / with_language / counterfactual_data
+                                        a test instance fed its sibling's text or the neutral one
 """
 
 from phygrasp.lazy import lazy_exports

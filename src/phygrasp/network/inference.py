@@ -6,7 +6,8 @@ smooth_map``; the ground truth is itself a sum of Gaussians, and the raw per-poi
 take anchors from the
 top of the map by greedy non-maximum suppression (each new anchor at least ``anchor_spacing``
 from the chosen ones, ``n_anchors`` of them); for each anchor, the partner is the pair classifier's
-best point among the admissible ones:
+best point among the admissible ones (the torch-free geometry is ``phygrasp.grasps.partners``,
+shared with the learning-free controls of ``phygrasp.baselines.check_controls``):
 
 - not in the anchor's neighbourhood: |p_j - p_i| >= max(min_distance, gripper.min_width);
 - not on the anchor's surface: n_i . n_j < -cos(opposing_normal_deg), i.e. the outward normals
@@ -39,33 +40,21 @@ import numpy as np
 import pyarrow as pa
 import torch
 
-from phygrasp.config import defaults
 from phygrasp.grasps.affordance import smooth_map, smoothing_kernel
-from phygrasp.grasps.pair_check import CloudPairCheck
+from phygrasp.grasps.partners import (
+    admissible_partners,
+    cloud_check,
+    diverse_top,
+    pick_anchors,
+    resolve_cfg,
+    unchecked,
+)
 from phygrasp.gripper import Gripper
 from phygrasp.network.checkpoint import load_checkpoint
 from phygrasp.network.data import BridgeData, DeviceInputs
 from phygrasp.network.model import BridgeNet
 
 log = logging.getLogger(__name__)
-
-DEFAULTS = defaults("inference")  # the schema documents each key
-
-
-def resolve_cfg(cfg: dict | None) -> dict:
-    """``DEFAULTS`` updated with ``cfg``; unknown keys are refused."""
-    unknown = set(cfg or {}) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"unknown inference config keys {sorted(unknown)}")
-    out = {**DEFAULTS, **(cfg or {})}
-    out["pair_check"] = {**DEFAULTS["pair_check"], **out["pair_check"]}
-    return out
-
-
-def cloud_check(xyz: np.ndarray, normals: np.ndarray, cfg: dict, gripper: Gripper) -> CloudPairCheck | None:
-    """The cloud-only pair check of ``cfg['pair_check']`` on one cloud, or None when disabled."""
-    c = cfg["pair_check"]
-    return CloudPairCheck(xyz, normals, gripper, c["antipodal_deg"], c["pad_tolerance"]) if c["enabled"] else None
 
 
 def pick_device(device: str) -> torch.device:
@@ -100,56 +89,6 @@ def predict_points(
         yield batch, model.affordance(point), model.embed(point) if embeddings else None
 
 
-def anchors_nms(affordance: np.ndarray, xyz: np.ndarray, n: int, spacing: float) -> np.ndarray:
-    """Up to ``n`` point indices, highest affordance first, each >= ``spacing`` from earlier ones."""
-    suppressed = np.zeros(len(affordance), bool)
-    chosen: list[int] = []
-    for c in np.argsort(-affordance, kind="stable"):
-        if suppressed[c]:
-            continue
-        chosen.append(int(c))
-        if len(chosen) == n:
-            break
-        suppressed |= np.linalg.norm(xyz - xyz[c], axis=1) < spacing
-    return np.array(chosen, np.int64)
-
-
-def admissible_partners(
-    anchors: np.ndarray,
-    xyz: np.ndarray,
-    normals: np.ndarray,
-    cfg: dict,
-    gripper: Gripper,
-    check: CloudPairCheck | None = None,
-) -> np.ndarray:
-    """(A, P) mask of the partners each anchor may pair with (module docstring's rules)."""
-    dist = np.linalg.norm(xyz[anchors][:, None, :] - xyz[None, :, :], axis=2)
-    opposed = normals[anchors] @ normals.T < -np.cos(np.deg2rad(cfg["opposing_normal_deg"]))
-    mask = (dist >= max(cfg["min_distance"], gripper.min_width)) & (dist <= gripper.max_width) & opposed
-    if check is not None:
-        mask &= check.valid_mask(anchors[:, None], np.arange(len(xyz))[None, :])
-    return mask
-
-
-def diverse_top(xyz: np.ndarray, i: np.ndarray, j: np.ndarray, score: np.ndarray, k: int, spacing: float) -> np.ndarray:
-    """Indices of up to ``k`` pairs (i, j), best score first. First pass: a pair is taken only if
-    neither of its points is within ``spacing`` of a point of a taken pair; second pass fills up
-    with the rest, skipping only pairs whose two points both repeat a taken pair's (either order)."""
-    order = np.argsort(-score, kind="stable")
-    ends = np.stack([xyz[i], xyz[j]], axis=1)  # (n, 2, 3)
-    near = np.linalg.norm(ends[:, None, :, None, :] - ends[None, :, None, :, :], axis=-1) < spacing  # (n, n, 2, 2)
-    shares = near.any(axis=(2, 3))
-    duplicate = (near[:, :, 0, 0] & near[:, :, 1, 1]) | (near[:, :, 0, 1] & near[:, :, 1, 0])
-    keep: list[int] = []
-    for blocked in (shares, duplicate):
-        for c in order:
-            if len(keep) == k:
-                break
-            if c not in keep and not blocked[c, keep].any():
-                keep.append(int(c))
-    return np.array(keep, np.int64)
-
-
 @torch.no_grad()
 def instance_pairs(
     model: BridgeNet,
@@ -162,22 +101,11 @@ def instance_pairs(
 ) -> dict[str, np.ndarray]:
     """Ranked, de-duplicated pairs of one instance: i, j, match_prob, score (at most top_k)."""
     check = cloud_check(xyz, normals, cfg, gripper)
-    anchor_map = affordance if check is None else np.where(check.pad_clear, affordance, -np.inf)
-    anchors = anchors_nms(anchor_map, xyz, cfg["n_anchors"], cfg["anchor_spacing"])
-    if check is not None:
-        anchors = anchors[check.pad_clear[anchors]]
+    anchors = pick_anchors(affordance, xyz, cfg, check)
     mask = admissible_partners(anchors, xyz, normals, cfg, gripper, check)
     if check is not None and not mask.any():  # nothing passes the check: the unchecked choice
         log.info("no pair passes the pair check; unchecked pairs")
-        return instance_pairs(
-            model,
-            affordance,
-            emb,
-            xyz,
-            normals,
-            {**cfg, "pair_check": {**cfg["pair_check"], "enabled": False}},
-            gripper,
-        )
+        return instance_pairs(model, affordance, emb, xyz, normals, unchecked(cfg), gripper)
     if cfg["partner_candidates"] > 0 and mask.any():
         dist = torch.cdist(emb[torch.from_numpy(anchors).to(emb.device)], emb).double().cpu().numpy()
         dist[~mask] = np.inf

@@ -96,6 +96,10 @@ set-resources:
     mem_mb: 4096
     runtime: 60
     cpus_per_task: 1
+  rank_check_control:      # learning-free controls: ~1 s per test object (check_centroid)
+    mem_mb: 2048
+    runtime: 30
+    cpus_per_task: 1
   rank_contact_graspnet:   # ~25 s per object, evaluation.contact_graspnet.max_objects in all
     mem_mb: 4096
     runtime: 120
@@ -143,6 +147,18 @@ set-resources:
   probe_language:            # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   predict_grasps_unchecked:  # mem_mb and runtime computed by the rule
+    cpus_per_task: 1
+  predict_grasps_val:        # mem_mb and runtime computed by the rule
+    cpus_per_task: 1
+  predict_grasps_counterfactual:  # mem_mb and runtime computed by the rule
+    cpus_per_task: 1
+  simulate_top1_val:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  make_steering_table:
+    mem_mb: 2048
+    runtime: 15
     cpus_per_task: 1
   train_bridge_fraction:     # mem_mb and runtime computed by the rule
     cpus_per_task: 1
