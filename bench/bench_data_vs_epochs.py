@@ -1,8 +1,9 @@
 """More data or more epochs, at one training budget? The full bridge network retrained on nested
 seeded fractions of a finished run's training set (``BridgeData.with_train_fraction``, as the
 scaling curve), each for ``round(epochs / fraction)`` epochs, so every row spends about the same
-instance-epochs (the same training CPU); its maps scored on the run's whole test set (SIM,
-AUC-Judd, ``phygrasp.metrics``). If the larger fractions score higher, extra training instances
+instance-epochs (the same training CPU); its maps scored on the run's whole validation set (SIM,
+AUC-Judd, ``phygrasp.metrics``): it informs a default (the data size and the epochs), so it never
+reads the test set. If the larger fractions score higher, extra training instances
 buy more than the same compute spent on extra epochs.
 
     .venv/bin/python bench/bench_data_vs_epochs.py [--results results] [--fractions 0.25 0.5 1]
@@ -57,7 +58,7 @@ def main() -> None:
         shards("clouds/shard-*.parquet"),
         r / "features" / "language" / "neutral.parquet",
     )
-    test = data.indices("test")
+    val = data.indices("val")
     torch.set_num_threads(net["threads"])
     rows = []
     for fraction in args.fractions:
@@ -72,9 +73,9 @@ def main() -> None:
         with torch.no_grad():
             maps = [
                 a.double().numpy()
-                for _, a, _ in predict_points(model, inputs, test, net["eval_batch_size"], embeddings=False)
+                for _, a, _ in predict_points(model, inputs, val, net["eval_batch_size"], embeddings=False)
             ]
-        scores = affordance_metrics_batch(np.concatenate(maps), data.affordance[test])
+        scores = affordance_metrics_batch(np.concatenate(maps), data.affordance[val])
         n_train = len(subset.indices("train"))
         rows.append(
             {
@@ -83,20 +84,20 @@ def main() -> None:
                 "epochs": n_epochs,
                 "instance_epochs": n_train * n_epochs,
                 "train_cpu_s": round(cpu, 1),
-                "test_sim": round(float(np.nanmean(scores["sim"])), 4),
-                "test_auc_judd": round(float(np.nanmean(scores["auc_judd"])), 4),
+                "val_sim": round(float(np.nanmean(scores["sim"])), 4),
+                "val_auc_judd": round(float(np.nanmean(scores["auc_judd"])), 4),
             }
         )
         print(json.dumps(rows[-1]), flush=True)
-    print("\n| train instances | epochs | instance-epochs | training CPU s | test SIM | test AUC-Judd |")
+    print("\n| train instances | epochs | instance-epochs | training CPU s | val SIM | val AUC-Judd |")
     print("|---:|---:|---:|---:|---:|---:|")
     for row in rows:
         print(
             f"| {row['train_instances']:,} | {row['epochs']} | {row['instance_epochs']:,} | {row['train_cpu_s']:.0f} "
-            f"| {row['test_sim']:.4f} | {row['test_auc_judd']:.4f} |"
+            f"| {row['val_sim']:.4f} | {row['val_auc_judd']:.4f} |"
         )
     if args.out:
-        args.out.write_text(json.dumps({"seed": args.seed, "test_instances": len(test), "rows": rows}, indent=1))
+        args.out.write_text(json.dumps({"seed": args.seed, "val_instances": len(val), "rows": rows}, indent=1))
 
 
 if __name__ == "__main__":

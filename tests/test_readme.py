@@ -27,6 +27,7 @@ def test_readme_has_the_generated_blocks_and_the_benchmark_block_is_current():
     sources = [m["src"] for m in sync_readme.BLOCK.finditer(text)]
     assert sources == [
         "results/tables/summary.md",
+        "results/tables/steering.md",
         "results/tables/scaling.md",
         "results/features/language_probe.md",
         "results/tables/language_choice.md",
