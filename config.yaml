@@ -63,12 +63,14 @@ language:
   split:
     # by object (issue 36): every number is measured on objects no network, encoder or baseline
     # learnt from, stratified by category over the objects with labels; the test share is sized for
-    # >= 40 test objects, the validation share so that the choices made by comparing runs (which
-    # read validation only) can be decided. `by: instance` is the paper's split.
+    # >= 40 test objects, the per-object cap for >= 500 test instances within the run's 45 minutes
+    # (the simulation's cost is per instance), the validation share so that the choices made by
+    # comparing runs (which read validation only) can be decided. `by: instance` is the paper's split.
     by: object             # object | instance (as the paper)
     train: 0.68
     val: 0.10
     test: 0.22
+    max_test_per_object: 16   # a seeded subset of each test object's instances is scored (the rest: split test_spare)
   hard_set:
     backend: rules         # rules | local | openai (the paper's A/B prompt)
     fraction: 0.30         # rules: top share of the test set (paper: 370 of 10,000)

@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow as pa
 import pytest
 
-from phygrasp.language.splits import assign, assign_objects, object_splits, split_instances
+from phygrasp.language.splits import SPARE, assign, assign_objects, object_splits, split_instances
 
 
 def instances_of(sizes) -> pa.Table:
@@ -172,3 +172,32 @@ def test_object_splits_is_the_datasets_own_split_by_object_and_an_object_split_b
     objects = object_splits(by_instance, catalogue, cfg("instance", 0.6, 0.1, 0.3), 2)
     # an object split of the dataset's objects only (the never-labelled one is in none)
     assert objects == assign_objects({r[1]: r[2] for r in rows}, {"train": 0.6, "val": 0.1, "test": 0.3}, 2)
+
+
+def test_a_test_objects_instances_beyond_the_cap_are_spare_and_the_rest_untouched():
+    rows = [(f"o{o}:{k}", f"o{o}", "mug") for o, n in enumerate([9, 3, 6, 2, 7, 5, 8, 4, 6, 5]) for k in range(n)]
+    table = pa.table({name: list(col) for name, col in zip(("instance_id", "object_id", "category"), zip(*rows))})
+    fractions = {"train": 0.5, "val": 0.2, "test": 0.3}
+    base = split_instances(table, {"split": {"by": "object", **fractions}}, 4)
+    capped = split_instances(table, {"split": {"by": "object", **fractions, "max_test_per_object": 4}}, 4)
+    before = dict(zip(base.column("instance_id").to_pylist(), base.column("split").to_pylist()))
+    after = dict(zip(capped.column("instance_id").to_pylist(), capped.column("split").to_pylist()))
+    # only test instances change, each test object keeps min(its size, 4) of them and spares the rest
+    assert {i for i in after if after[i] != before[i]} == {i for i in after if after[i] == SPARE}
+    assert all(before[i] == "test" for i in after if after[i] == SPARE)
+    size = Counter(o for _, o, _ in rows)
+    for obj in {i.split(":")[0] for i in before if before[i] == "test"}:
+        kept = [i for i in after if i.startswith(obj + ":") and after[i] == "test"]
+        assert len(kept) == min(size[obj], 4)
+    assert SPARE in after.values()
+    # the encoders still see a spare instance's object as a test object
+    assert set(object_splits(capped, {o: "mug" for o in size}, {"split": {"by": "object"}}, 4).items()) == {
+        (o, s) for o, s in object_splits(base, {o: "mug" for o in size}, {"split": {"by": "object"}}, 4).items()
+    }
+    # the kept subset is keyed on the instances, not on the row order
+    other = split_instances(
+        table.take(np.arange(table.num_rows)[::-1]),
+        {"split": {"by": "object", **fractions, "max_test_per_object": 4}},
+        4,
+    )
+    assert dict(zip(other.column("instance_id").to_pylist(), other.column("split").to_pylist())) == after

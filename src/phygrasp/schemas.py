@@ -179,7 +179,7 @@ SPLITS = _schema(
     [
         pa.field("instance_id", pa.string(), nullable=False),
         pa.field("object_id", pa.string(), nullable=False),
-        pa.field("split", pa.string(), nullable=False),  # train | val | test
+        pa.field("split", pa.string(), nullable=False),  # train | val | test | test_spare (language.splits.SPARE)
         pa.field("hard", pa.bool_(), nullable=False),  # in its split's hard set (test and val rows only)
         pa.field("judge_answer", pa.string()),  # A | B | unknown | unparseable | failed; null on train
         pa.field("judge_backend", pa.string()),  # rules | local | openai; null on train

@@ -46,6 +46,7 @@ properties:
       train: {type: number, minimum: 0, maximum: 1, default: 0.70}
       val: {type: number, minimum: 0, maximum: 1, default: 0.05}
       test: {type: number, minimum: 0, maximum: 1, default: 0.25, description: "train + val + test must sum to 1 (checked by split_instances)"}
+      max_test_per_object: {type: [integer, "null"], minimum: 1, default: null, description: "by object: at most this many instances of each test object are scored (a seeded subset); the rest get split 'test_spare', never trained on nor scored. The test set's power is in its objects, the simulation's cost in its instances. null = all"}
   hard_set:
     type: object
     additionalProperties: false

@@ -1,5 +1,6 @@
 from phygrasp.language import split_instances
 from phygrasp.language.faithfulness import dropped_instances
+from phygrasp.language.splits import SPARE
 from phygrasp.schemas import GRASPS, INSTANCES, LANGUAGE, SPLITS, read_tables, write_table
 from phygrasp.workflow import job
 
@@ -14,7 +15,7 @@ with job(smk, "split_instances") as run:
     write_table(splits, smk.output[0], SPLITS)
     run.log_metrics(
         {
-            **{f"n_{s}": splits.column("split").to_pylist().count(s) for s in ("train", "val", "test")},
+            **{f"n_{s}": splits.column("split").to_pylist().count(s) for s in ("train", "val", "test", SPARE)},
             "dropped_unfaithful": len(dropped),
         }
     )

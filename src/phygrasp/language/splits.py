@@ -15,7 +15,10 @@ categories in proportion to their sizes by largest remainder (ties broken by a s
 category), each category's objects taking its places in key order. The objects split are the dataset's
 (those with a labelled instance: a category the gripper can never hold has no test place).
 Pretraining and the feature probes use the dataset's objects and their split (``object_splits``),
-so with ``by: object`` no encoder, network or baseline learns from a test object.
+so with ``by: object`` no encoder, network or baseline learns from a test object. With
+``max_test_per_object``, each test object keeps a seeded subset of that many instances in the test
+set and the rest become SPARE: never trained on (their object is a test object) and never scored
+(the test set's power is in its objects, the simulation's cost in its instances).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from phygrasp.rng import rng_for
 from phygrasp.schemas import SPLITS
 
 SPLIT_NAMES = ("train", "val", "test")
+SPARE = "test_spare"  # a test object's instances beyond split.max_test_per_object: never trained on nor scored
 
 
 def _check(fractions: Mapping) -> None:
@@ -44,13 +48,13 @@ def _counts(n: int, fractions: Mapping) -> tuple[int, int]:
     return n_test, min(int(round(n * fractions["val"])), n - n_test)
 
 
-def _key(seed: int, unit: str) -> float:
-    return rng_for(seed, "language", "split", unit).random()
+def _key(seed: int, unit: str, *within: str) -> float:
+    return rng_for(seed, "language", "split", *within, unit).random()
 
 
-def _in_key_order(units, seed: int) -> list[str]:
+def _in_key_order(units, seed: int, *within: str) -> list[str]:
     units = sorted(set(units))
-    keys = np.array([_key(seed, u) for u in units])
+    keys = np.array([_key(seed, u, *within) for u in units])
     return [units[k] for k in np.argsort(keys, kind="stable")]
 
 
@@ -107,15 +111,19 @@ def split_instances(instances: pa.Table, cfg: dict, seed: int) -> pa.Table:
     ids = instances.column("instance_id").to_pylist()
     objects = instances.column("object_id").to_pylist()
     if s["by"] == "instance":
-        units, split = ids, assign(ids, s, seed)
+        split = assign(ids, s, seed)
+        labels = [split[i] for i in ids]
     else:
-        units, split = objects, assign_objects(_category_of(instances), s, seed)
+        split = assign_objects(_category_of(instances), s, seed)
+        labels = [split[o] for o in objects]
+        if s.get("max_test_per_object") is not None:
+            labels = _cap_test(ids, objects, labels, s["max_test_per_object"], seed)
     n = len(ids)
     return pa.table(
         {
             "instance_id": ids,
             "object_id": objects,
-            "split": [split[u] for u in units],
+            "split": labels,
             "hard": [False] * n,
             "judge_answer": pa.nulls(n, pa.string()),
             "judge_backend": pa.nulls(n, pa.string()),
@@ -124,6 +132,17 @@ def split_instances(instances: pa.Table, cfg: dict, seed: int) -> pa.Table:
         },
         schema=SPLITS,
     )
+
+
+def _cap_test(ids: list[str], objects: list[str], labels: list[str], cap: int, seed: int) -> list[str]:
+    """``labels`` with each test object's instances beyond the first ``cap`` in key order
+    (``rng_for(seed, "language", "split", "cap", instance)``) relabelled SPARE."""
+    members: dict[str, list[str]] = {}
+    for i, o, label in zip(ids, objects, labels):
+        if label == "test":
+            members.setdefault(o, []).append(i)
+    spare = {i for group in members.values() for i in _in_key_order(group, seed, "cap")[cap:]}
+    return [SPARE if i in spare else label for i, label in zip(ids, labels)]
 
 
 def _category_of(table: pa.Table) -> dict[str, str]:
@@ -138,7 +157,8 @@ def object_splits(splits: pa.Table, category_of: Mapping[str, str], cfg: dict, s
     object, or with ``by: instance`` an object split of the same fractions (:func:`assign_objects`),
     stratified by ``category_of``."""
     s = settings(cfg)["split"]
-    pairs = set(zip(splits.column("object_id").to_pylist(), splits.column("split").to_pylist()))
+    labels = ["test" if x == SPARE else x for x in splits.column("split").to_pylist()]
+    pairs = set(zip(splits.column("object_id").to_pylist(), labels))
     if s["by"] == "object":
         return dict(pairs)
     return assign_objects({o: category_of[o] for o, _ in pairs}, s, seed)
