@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 import pytest
 from PIL import Image
@@ -38,6 +39,20 @@ def test_success_bars_pair_our_rates_with_the_papers(tmp_path):
     assert (row.rate, row.paper) == (50.0, 78.0) and row.lo < 50.0 < row.hi
     assert bars.set_index(["method", "column"]).loc[("PhyGrasp", "hard_top1"), "paper"] == 59.7
     path = figures.plot_success_rates([written["table1"][0], written["table3"][0]], tmp_path / "bars.png")
+    assert Image.open(path).size[0] > 500
+
+
+def test_a_rate_of_every_instance_draws_its_bar_although_its_bound_misses_it_by_a_rounding_error(tmp_path):
+    sets = {"general": ["a", "b", "c"], "hard": ["a", "b", "c"]}
+    trials = {"analytical": trials_of({"a": "1", "b": "1", "c": "1"}), "phygrasp": trials_of({"a": "0", "b": "1"})}
+    written, _ = tables.write_tables(trials, sets, tmp_path, ["analytical", "phygrasp"], ["phygrasp"])
+    table1 = written["table1"][0]
+    text = table1.read_text()
+    t = pd.read_csv(table1)
+    t.loc[t.key == "analytical", "general_top1_hi"] = 100.0 - 1e-12  # as Wilson's bound at k = n can come out
+    t.to_csv(table1, index=False)
+    assert text != table1.read_text()
+    path = figures.plot_success_rates([table1, written["table3"][0]], tmp_path / "bars.png")
     assert Image.open(path).size[0] > 500
 
 

@@ -148,7 +148,7 @@ rule make_steering_table:
     benchmark:
         "results/benchmarks/report/make_steering_table.tsv"
     conda:
-        "../envs/core.yaml"
+        "../envs/torch.yaml"  # the sibling draw (phygrasp.network.counterfactual) imports the network stage
     params:
         seed=config["seed"],  # predict_grasps_counterfactual's: the same siblings are redrawn
         top_k=EVAL["top_k"],

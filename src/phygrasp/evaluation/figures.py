@@ -121,7 +121,9 @@ def plot_success_rates(table_csvs: list[Path], out_path: Path) -> Path:
     for j, method in enumerate(methods):
         b = bars[bars.method == method].set_index("column").loc[keys]
         pos = x - 0.4 + width * (j + 0.5)
-        ax.bar(pos, b.rate, width, yerr=np.vstack([b.rate - b.lo, b.hi - b.rate]), capsize=2, label=method)
+        # a 100 % (or 0 %) rate's Wilson bound can miss it by a rounding error: never a negative bar
+        yerr = np.clip(np.vstack([b.rate - b.lo, b.hi - b.rate]), 0.0, None)
+        ax.bar(pos, b.rate, width, yerr=yerr, capsize=2, label=method)
         if b.paper.notna().any():
             ax.scatter(pos, b.paper, marker="_", s=120, color="black", zorder=3, label=paper_label)
             paper_label = None
