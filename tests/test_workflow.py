@@ -69,7 +69,8 @@ def test_dag_summarises_splits_and_judges_labelled_instances(ci_run):
     splits = pd.read_parquet(ci_run / "results/splits/splits.parquet")
     assert sorted(splits.instance_id) == sorted(grasps.instance_id)
     assert set(splits.split) <= {"train", "val", "test"} and (splits.split == "test").any()
-    assert not splits[splits.split != "test"].hard.any() and splits[splits.split == "test"].hard.any()
+    # the test set and the validation set each get a hard set of their own (the rules judge's top share)
+    assert not splits[splits.split == "train"].hard.any() and splits[splits.split == "test"].hard.any()
     language = pd.concat(pd.read_parquet(p) for p in sorted((ci_run / "results/language").glob("shard-*.parquet")))
     assert len(language) == 40 and (language.status == "ok").all()
     assert language.summary.str.len().min() > 20

@@ -10,22 +10,22 @@ MUTATIONS: list[Mutation] = [
     Mutation(
         "split_by_object_keyed_by_instance",  # an object's instances land in different splits
         "language/splits.py",
-        'units = ids if s["by"] == "instance" else objects',
-        "units = ids",
+        "split = assign_objects(_category_of(instances), s, seed)\n        labels = [split[o] for o in objects]",
+        "split = assign(ids, s, seed)\n        labels = [split[i] for i in ids]",
         (f"{SPLITS}::test_by_object_the_object_sets_are_disjoint_cover_all_and_have_exact_counts",),
     ),
     Mutation(
         "split_test_count_truncated",  # int(n * test) instead of round: 13 at 0.2 gives 2 test, not 3
         "language/splits.py",
-        'n_test = int(round(len(units) * fractions["test"]))',
-        'n_test = int(len(units) * fractions["test"])',
+        'n_test = int(round(n * fractions["test"]))',
+        'n_test = int(n * fractions["test"])',
         (f"{SPLITS}::test_by_instance_the_instance_sets_are_disjoint_with_exact_counts_rounding_up",),
     ),
     Mutation(
         "split_val_count_truncated",  # int(n * val) instead of round: 37 objects at 0.1 give 3 val, not 4
         "language/splits.py",
-        'min(int(round(len(units) * fractions["val"])), len(units) - n_test)',
-        'min(int(len(units) * fractions["val"]), len(units) - n_test)',
+        'min(int(round(n * fractions["val"])), n - n_test)',
+        'min(int(n * fractions["val"]), n - n_test)',
         (f"{SPLITS}::test_by_object_the_object_sets_are_disjoint_cover_all_and_have_exact_counts",),
     ),
     Mutation(
