@@ -26,10 +26,9 @@ import torch
 from scipy.spatial import cKDTree
 
 from phygrasp.baselines import contact_graspnet as cgn
-from phygrasp.evaluation.scenarios import SCENARIO_MATERIALS
 from phygrasp.evaluation.tables import wilson
 from phygrasp.gripper import Gripper
-from phygrasp.materials import combine_mass_properties
+from phygrasp.materials import combine_mass_properties, load_materials
 from phygrasp.objects import load_parts
 from phygrasp.objects.catalog import build_objects
 from phygrasp.objects.generator import generate_object, write_object
@@ -107,7 +106,7 @@ def generated(categories: list[str], index: int, seed: int, top_k: int, work: Pa
 
 def _plastic_instance(obj: dict) -> dict:
     """The object with every part plastic (one density, mu 0.4, fragility 3)."""
-    mu, rho, level = SCENARIO_MATERIALS["plastic"]
+    mu, rho, level = load_materials().loc["plastic", ["friction", "density", "fragility"]]
     n = obj["n_parts"]
     vol = np.asarray(obj["part_volume"], float)
     mass, com, inertia = combine_mass_properties(

@@ -22,6 +22,6 @@ network:
   epochs: 2
 evaluation:
   contact_graspnet: {max_objects: 1, max_points: 4096}
-  scenarios: {n_variants: 1}
+  challenge: {twins_per_object: 2}
 vgn:
   train: {epochs: 2}

@@ -22,8 +22,8 @@ evaluation:
   contact_graspnet:
     max_objects: 1
     max_points: 4096
-  scenarios:
-    n_variants: 1
+  challenge:
+    twins_per_object: 2
 vgn:
   train:
     epochs: 2

@@ -114,13 +114,3 @@ def test_stage_params_split_the_simulation_keys_and_carry_gravity():
     # a trial setting changes no decomposition param (so no mesh is decomposed again)
     other = config.stage_params(config.validate({"simulation": {"hold_time": 0.1}}))
     assert other["decomposition"] == config.stage_params(config.validate({}))["decomposition"]
-
-
-def test_switching_the_analyses_on_changes_no_scenario_param():
-    # the scenario run reads the vision and language features' settings only: configs/analyses.yaml
-    # must not make evaluate_scenarios rerun over a finished default run
-    analyses = yaml.safe_load((REPO / "configs" / "analyses.yaml").read_text())
-    on = config.stage_params(config.validate(analyses))["scenarios"]
-    assert on == config.stage_params(config.validate({}))["scenarios"]
-    language = config.stage_params(config.validate({"features": {"language": {"layer": 6}}}))["scenarios"]
-    assert language["features"]["language"]["layer"] == 6

@@ -1,5 +1,5 @@
 """Evaluation methods: the analytical order, the physics-blind instance and ranking, the
-predictions adapter, and evaluate's trial rows (on generated scenario objects)."""
+predictions adapter, and evaluate's trial rows (on generated objects' fragile-body twins)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,14 @@ import pyarrow as pa
 import pytest
 
 from phygrasp.baselines import analytical
-from phygrasp.evaluation import methods, scenarios
+from phygrasp.evaluation import methods
 from phygrasp.evaluation.tables import instance_success
 from phygrasp.grasps import label_instances, sample_clouds
 from phygrasp.gripper import Gripper
+from phygrasp.materials import load_materials
+from phygrasp.materials.challenge import challenge_instances
 from phygrasp.objects.catalog import build_objects
+from phygrasp.objects.generator import generate_object, write_object
 from phygrasp.schemas import PREDICTIONS, RANKED_PAIRS, SIM_TRIALS
 
 PARAMS = {"n_samples": 300}
@@ -20,11 +23,13 @@ PARAMS = {"n_samples": 300}
 
 @pytest.fixture(scope="module")
 def world(tmp_path_factory):
-    """One banana, hammer and pill bottle, both conditions, with clouds and analytical labels."""
+    """One banana, hammer and pill bottle, the normal (:1000) and the challenging (:1001) twin of
+    their fragile-body pattern and the heavy-end challenging twin (:3001), with clouds and labels."""
     root = tmp_path_factory.mktemp("eval")
-    ids = scenarios.scenario_objects(root / "raw", seed=0, n_variants=1)
+    ids = [write_object(generate_object(c, 900, 0), root / "raw").name for c in ("banana", "hammer", "pill_bottle")]
     objects, _ = build_objects(root / "raw", ids, root / "objects", "meshes", {}, 0.2, "synthetic")
-    instances, _ = scenarios.scenario_instances(objects)
+    instances = challenge_instances(objects, load_materials(), 1, Gripper().grip_force, 0)
+    instances = instances.filter(pa.compute.is_in(instances.column("config_index"), pa.array([1000, 1001, 3001])))
     clouds = sample_clouds(objects, root / "objects", 512, 0)
     grasps, _, _ = label_instances(instances, objects, root / "objects", clouds, Gripper(), PARAMS, 0)
     return {"root": root, "objects": objects, "instances": instances, "clouds": clouds, "grasps": grasps}
@@ -62,7 +67,7 @@ def test_blind_instance_uniform_friction_no_limit_geometric_com(world):
         assert blind["mass"] == pytest.approx(inst["mass"])
     heavy = (
         world["instances"]
-        .filter(pa.compute.equal(world["instances"].column("instance_id"), "hammer-0900:001"))
+        .filter(pa.compute.equal(world["instances"].column("instance_id"), "hammer-0900:3001"))
         .to_pylist()[0]
     )
     assert (
@@ -81,11 +86,15 @@ def test_physics_blind_ranks_by_margin_and_ignores_materials(world):
         assert score == sorted(score, reverse=True) and min(score) >= 1.0
     assert set(maps.column("instance_id").to_pylist()) == set(pairs.column("instance_id").to_pylist())
     assert all(max(m) == pytest.approx(1.0) for m in maps.column("affordance").to_pylist())
-    # blind to materials: the overripe banana gives the same pairs as a firm banana under its id
+    # blind to materials but the mass: the overripe banana gives the same pairs as a firm banana of its mass
     firm = (
-        w["instances"].filter(pa.compute.equal(w["instances"].column("instance_id"), "banana-0900:000")).to_pylist()[0]
+        w["instances"].filter(pa.compute.equal(w["instances"].column("instance_id"), "banana-0900:1000")).to_pylist()[0]
     )
-    firm["instance_id"], firm["config_index"] = "banana-0900:001", 1
+    overripe = (
+        w["instances"].filter(pa.compute.equal(w["instances"].column("instance_id"), "banana-0900:1001")).to_pylist()[0]
+    )
+    # the total mass is all a shape-only planner keeps of the materials
+    firm["instance_id"], firm["config_index"], firm["mass"] = overripe["instance_id"], 1001, overripe["mass"]
     disguised, _, _ = analytical.physics_blind(
         pa.Table.from_pylist([firm], schema=w["instances"].schema),
         w["objects"],
@@ -95,8 +104,8 @@ def test_physics_blind_ranks_by_margin_and_ignores_materials(world):
         PARAMS,
         0,
     )
-    assert _rows(disguised, "banana-0900:001") == _rows(pairs, "banana-0900:001")
-    assert len(_rows(pairs, "banana-0900:001")) > 0
+    assert _rows(disguised, "banana-0900:1001") == _rows(pairs, "banana-0900:1001")
+    assert len(_rows(pairs, "banana-0900:1001")) > 0
 
 
 def test_from_predictions_renumbers_ranks_per_instance():
@@ -128,11 +137,11 @@ def test_from_predictions_renumbers_ranks_per_instance():
 def test_evaluate_simulates_the_top_k_of_each_instance(world):
     w = world
     inst = w["instances"].filter(
-        pa.compute.is_in(w["instances"].column("instance_id"), pa.array(["pill_bottle-0900:000", "banana-0900:001"]))
+        pa.compute.is_in(w["instances"].column("instance_id"), pa.array(["pill_bottle-0900:1000", "banana-0900:1001"]))
     )
     pairs = analytical.analytical(w["grasps"], 0)
     pairs = pairs.filter(
-        pa.compute.invert(pa.compute.equal(pairs.column("instance_id"), "banana-0900:001"))
+        pa.compute.invert(pa.compute.equal(pairs.column("instance_id"), "banana-0900:1001"))
     )  # no pairs: no rows
     trials = methods.evaluate(
         pairs,
@@ -147,7 +156,7 @@ def test_evaluate_simulates_the_top_k_of_each_instance(world):
         stop_after_success=False,
     )
     assert trials.schema.equals(SIM_TRIALS, check_metadata=True)
-    assert trials.column("instance_id").to_pylist() == ["pill_bottle-0900:000"] * 2
+    assert trials.column("instance_id").to_pylist() == ["pill_bottle-0900:1000"] * 2
     assert trials.column("rank").to_pylist() == [0, 1]
     assert set(trials.column("method").to_pylist()) == {"analytical"}
     assert all(

@@ -82,21 +82,37 @@ def test_table_layout_has_every_method_and_four_columns(tmp_path):
     assert r"\begin{tabular}" in paths[2].read_text()
 
 
-def test_scenario_table_per_object_condition_and_overall(tmp_path):
-    labels = {
-        f"{o}{k}:{c}": (o, ["normal", "challenging"][c])
-        for o in ("banana", "hammer", "bottle")
-        for k in range(5)
-        for c in (0, 1)
+def test_challenge_table_scores_kept_twins_per_pattern_and_condition(tmp_path):
+    import pandas as pd
+
+    from phygrasp.materials.challenge import PATTERNS
+
+    rows = [
+        {"instance_id": f"{p}{t}:{c}", "object_id": f"o{t}", "pattern": p, "twin": t, "condition": c, "kept": t < 4}
+        for p in PATTERNS
+        for t in range(5)
+        for c in ("normal", "challenging")
+    ]
+    twins = pd.DataFrame(rows)
+    # every normal twin holds; the challenging ones only on the slippery body, and twin 4 (left out) always
+    ok = {
+        r["instance_id"]: "1" if r["condition"] == "normal" or "slippery" in r["pattern"] or r["twin"] == 4 else "0"
+        for r in rows
     }
-    ok = {iid: "1" if cond == "normal" or obj == "bottle" else "0" for iid, (obj, cond) in labels.items()}
-    t = tables.scenario_table({"phygrasp": trials_of(ok)}, labels, ["phygrasp"])
-    assert t["scenario"].tolist() == ["normal", "challenging"]
-    ch = t.set_index("scenario").loc["challenging"]
-    assert (ch["banana_rate"], ch["hammer_rate"], ch["bottle_rate"], ch["overall_n"]) == (0.0, 0.0, 100.0, 15)
-    assert ch["overall_rate"] == pytest.approx(100 / 3)
-    paths = tables.write_table(t, paper.paper_scenario_table(), tmp_path / "t4", "Table IV-sim", "scenario")
-    assert "| Method | Scenario | Banana | Hammer | Bottle | Overall |" in paths[1].read_text()
+    t = tables.challenge_table({"phygrasp": trials_of(ok)}, twins, ["phygrasp"], top_k=5)
+    assert t["condition"].tolist() == ["normal", "challenging"]
+    ch = t.set_index("condition").loc["challenging"]
+    assert (ch["fragile_body_top1_rate"], ch["slippery_body_top5_rate"], ch["heavy_end_top1_n"]) == (0.0, 100.0, 4)
+    # a subset-only method is scored on its instances alone
+    only = tables.challenge_table(
+        {"phygrasp": trials_of(ok)}, twins, ["phygrasp"], 5, {"phygrasp": ["heavy_end0:normal"]}
+    )
+    assert only.set_index("condition").loc["normal", "heavy_end_top1_n"] == 1
+    paths = tables.write_table(t, paper.paper_challenge_table(), tmp_path / "t4", "Table IV-sim", "challenge")
+    md = paths[1].read_text()
+    assert "| Method | Condition | Fragile body top-1 | Fragile body top-5 | Slippery body top-1 |" in md
+    paper_rows = pd.read_csv(paths[0]).query("source == 'paper'").set_index(["method", "condition"])
+    assert paper_rows.loc[("PhyGrasp", "challenging"), "fragile_body_top5_rate"] == 60.0  # the banana's 3 of 5
 
 
 def test_table2_lists_every_method_and_set_with_the_paper_block(tmp_path):

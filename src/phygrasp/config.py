@@ -103,33 +103,18 @@ DECOMPOSITION_KEYS = (
 
 
 def stage_params(config: dict) -> dict:
-    """The params several stages share, built once from a validated whole config, for the rules
-    and the scenario run alike: ``label`` (the labeller's, with gravity), ``simulation`` (the
-    trials', with gravity), ``decomposition`` (its own keys only), ``contact_graspnet`` (the
-    network's settings, without the workflow's object cap) and ``scenarios`` (everything
-    ``evaluation.scenario_run.run_scenarios`` reads, those above included)."""
+    """The params several stages share, built once from a validated whole config: ``label`` (the
+    labeller's, with gravity), ``simulation`` (the trials', with gravity), ``decomposition`` (its
+    own keys only) and ``contact_graspnet`` (the network's settings, without the workflow's object
+    cap)."""
     grasps, sim = config["grasps"], config["simulation"]
-    shared = {
+    return {
         "label": {k: v for k, v in grasps.items() if k not in ("n_points", "n_figures")}
         | {"gravity": config["gravity"]},
         "simulation": sim | {"gravity": config["gravity"]},
         "decomposition": {k: sim[k] for k in DECOMPOSITION_KEYS},
         "contact_graspnet": {k: v for k, v in config["evaluation"]["contact_graspnet"].items() if k != "max_objects"},
     }
-    scenarios = {
-        "gripper": config["gripper"],
-        "force_base": config["materials"]["fragility_force_base"],
-        "n_points": grasps["n_points"],
-        "label": shared["label"],
-        "simulation": shared["simulation"],
-        "contact_graspnet": shared["contact_graspnet"],
-        "top_k": config["evaluation"]["top_k"],
-        "stop_after_success": config["evaluation"]["stop_after_success"],
-        "inference": config["inference"],
-        "features": {k: config["features"][k] for k in ("vision", "language")},  # not the analyses' switches
-        "device": config["network"]["device"],
-    }
-    return shared | {"scenarios": scenarios}
 
 
 def load(path: Path, *overrides: Path, schema_dir: Path = SCHEMA_DIR) -> dict:

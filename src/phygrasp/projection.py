@@ -10,7 +10,7 @@ the work the rule does, each scaled to the target.
 
 A rule's work is counted in the unit named by RULE_UNITS (objects, sampled instances, labelled
 instances, test objects, ...); a rule not named there (plots, tables, the capped probes, the
-30-instance scenarios) does the same work at any scale. Start-up is the cheapest job of the run
+challenge figure) does the same work at any scale. Start-up is the cheapest job of the run
 (imports, a config read: a job with almost no work), charged to every job of the target DAG. Jobs
 whose cost is mostly reading every shard (predictions) are counted in labelled instances, the
 larger of their two sizes, so the projection errs high rather than low.
@@ -74,6 +74,25 @@ RULE_UNITS = {
     "pretrain_vision": "pretrain_objects",  # the training objects, up to features.vision.max_pretrain_objects
     "decompose_objects": "test_objects",  # only objects with a test instance are decomposed
     "rank_contact_graspnet": "cgn_objects",  # a seeded subset of the test objects
+    # the challenge set: a fixed number of twins per test object (evaluation.challenge)
+    **dict.fromkeys(
+        [
+            "make_challenge_instances",
+            "summarise_challenge",
+            "label_challenge",
+            "select_challenge_twins",
+            "extract_language_challenge",
+            "predict_challenge",
+            "rank_analytical_challenge",
+            "rank_physics_blind_challenge",
+            "rank_check_control_challenge",
+            "predict_vgn_challenge",
+            "simulate_challenge",
+            "make_challenge_table",
+        ],
+        "test_objects",
+    ),
+    "rank_contact_graspnet_challenge": "cgn_objects",
 }
 
 

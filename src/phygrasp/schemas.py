@@ -188,6 +188,24 @@ SPLITS = _schema(
     ],
 )
 
+# the challenge set's twins (phygrasp.materials.challenge): which instances Table IV-sim scores, and why not
+CHALLENGE_TWINS = _schema(
+    "challenge_twins",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("category", pa.string(), nullable=False),
+        pa.field("pattern", pa.string(), nullable=False),  # fragile_body | slippery_body | heavy_end
+        pa.field("twin", pa.int32(), nullable=False),  # the twin pair's index within object and pattern
+        pa.field("condition", pa.string(), nullable=False),  # normal | challenging
+        pa.field("feasible_rate", pa.float64()),  # labelled: n_positive / n_candidates; null when rejected
+        pa.field("label_reason", pa.string()),  # the labeller's reject reason; null when labelled
+        pa.field("kept", pa.bool_(), nullable=False),  # the twin pair is scored
+        pa.field("reason", pa.string()),  # why not: normal_unlabelled | challenging_unlabelled | not_challenging
+    ],
+)
+
 # --- features: frozen-encoder features (vision per object, language per instance) ---------------
 VISION_FEATURES = _schema(
     "vision_features",

@@ -1,4 +1,7 @@
 # Shared helpers for all rule files.
+import glob
+from types import SimpleNamespace
+
 from phygrasp import tracking
 from phygrasp.grasps.labels import label_error_warning
 from phygrasp.schemas import REJECTS, read_tables
@@ -56,6 +59,17 @@ COUNTERFACTUAL_METHODS = (
 )
 SIM_PARAMS = STAGE_PARAMS["simulation"]
 CGN = STAGE_PARAMS["contact_graspnet"]
+# the challenge set (challenge.smk, Table IV-sim)
+CHALLENGE = EVAL["challenge"]
+# the rows of Table IV-sim: the baselines, PhyGrasp and w/o Language (twins differ only in text)
+CHALLENGE_METHODS = EVAL["baselines"] + [m for m in ("phygrasp", "phygrasp_no_language") if m in PHYGRASP]
+CHALLENGE_DATA = dict(
+    instances="results/challenge/instances/shard-{shard}.parquet",
+    grasps="results/challenge/grasps/shard-{shard}.parquet",
+    splits="results/challenge/splits.parquet",
+)
+
+
 # what a network job reads (train_bridge, predict_grasps and their copies)
 BRIDGE_DATA = dict(
     vision=shard_paths("results/features/vision/shard-{shard}.parquet"),
@@ -123,6 +137,13 @@ def method_pairs(wildcards):
         root = "predictions-unchecked" if wildcards.method != method else "predictions"
         return f"results/{root}/{PHYGRASP[method]}/test.parquet"
     return f"results/methods/{method}/shard-{wildcards.shard}.parquet"
+
+
+def challenge_pairs(wildcards):
+    """A method's ranked pairs on the challenge set: the network's predictions or a baseline's shard."""
+    if wildcards.method in PHYGRASP:
+        return f"results/challenge/predictions/{PHYGRASP[wildcards.method]}/test.parquet"
+    return f"results/challenge/methods/{wildcards.method}/shard-{wildcards.shard}.parquet"
 
 
 def language_choice_inputs(wildcards):
@@ -268,6 +289,7 @@ JOB_SIZES = {
             "predict_grasps_counterfactual",
             "predict_grasps_fraction",
             "predict_grasps_choice",
+            "predict_challenge",
         ],
         JobSize(
             mem_mb=680,

@@ -124,9 +124,6 @@ ALL_TARGETS += rules.plot_affordance_comparison.output + rules.plot_success_rate
 
 # The methods of Table I this run simulated, in its order, and the files of each one's ranked pairs
 # (simulate_grasps's, every shard's): plot_grasps_on_map draws their top-1 grasps.
-import glob
-from types import SimpleNamespace
-
 from phygrasp.evaluation.tables import TABLE_I_ROWS
 
 GRASP_FIGURE_METHODS = [m for m in TABLE_I_ROWS if m in METHODS]
@@ -235,7 +232,8 @@ rule summarise_results:
     input:
         tables=expand(
             "results/tables/{table}.csv",
-            table=["table1", "table1_check", "trial_outcomes", "table2", "table3", "table4_sim"],
+            table=["table1", "table1_check", "trial_outcomes", "table2", "table3"]
+            + (["table4_sim"] if CHALLENGE["twins_per_object"] else []),
         ),
         models=expand("results/models/{variant}", variant=NET["variants"]),
         objects="results/objects/objects.parquet",

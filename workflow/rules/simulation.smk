@@ -1,5 +1,5 @@
 # Simulation: every method's ranked pairs tried in PyBullet on the test instances (convex hulls
-# decomposed once per object first), and the paper's real-robot scenarios in simulation.
+# decomposed once per object first).
 
 # the decomposition's own settings only: changing a trial setting never decomposes a mesh again
 DECOMPOSITION_PARAMS = STAGE_PARAMS["decomposition"]
@@ -88,33 +88,3 @@ rule merge_trials:
         "../envs/core.yaml"
     script:
         "../scripts/merge_trials.py"
-
-
-rule evaluate_scenarios:
-    input:
-        model="results/models/full",
-        vision=VISION_MODEL,
-        neutral="results/features/language/neutral.parquet",
-    output:
-        table=report(
-            multiext("results/tables/table4_sim", ".csv", ".md", ".tex"),
-            caption="../report/table4_sim.rst",
-            category="Tables",
-        ),
-        trials="results/sim/scenarios/trials.parquet",
-    log:
-        "results/logs/simulation/evaluate_scenarios.log",
-    benchmark:
-        "results/benchmarks/simulation/evaluate_scenarios.tsv"
-    conda:
-        "../envs/torch.yaml"
-    params:
-        scenario=STAGE_PARAMS["scenarios"],
-        seed=config["seed"],
-        n_variants=EVAL["scenarios"]["n_variants"],
-        work_dir="results/sim/scenarios/work",
-    script:
-        "../scripts/evaluate_scenarios.py"
-
-
-ALL_TARGETS += rules.evaluate_scenarios.output

@@ -29,9 +29,10 @@ properties:
       max_points: {type: integer, minimum: 256, default: 20000, description: network input points}
       gripper_depth: {type: number, exclusiveMinimum: 0, default: 0.1034, description: m, Panda grasp frame to fingertip line}
       max_grasps: {type: integer, minimum: 1, default: 50, description: ranked grasps kept per object}
-  scenarios:
+  challenge:
     type: object
     additionalProperties: false
-    description: Table IV-sim, the paper's real-world scenarios re-created in simulation
+    description: "Table IV-sim: normal and challenging twins of the unseen test objects for the paper's three challenging cases (fragile_body, slippery_body, heavy_end; phygrasp.materials.challenge), scored by every method through the test set's rules"
     properties:
-      n_variants: {type: integer, minimum: 1, default: 5, description: "generated variants per scenario object (banana, hammer, pill bottle), each in its normal and challenging condition"}
+      twins_per_object: {type: integer, minimum: 0, default: 28, description: "twin pairs drawn per test object and pattern (0 = no challenge set); only the pairs whose challenge is real are scored, so the table's n is smaller (results/challenge/twins.parquet says why each pair was left out)"}
+      min_cut: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "a twin pair is scored when its challenging twin keeps at most 1 - min_cut of the normal twin's share of feasible candidate grasps (the analytical labels, never a method): the pattern must turn at least this share of the grasps that hold on the normal twin into failures"}

@@ -1,11 +1,14 @@
 from phygrasp.features.language import feature_sets_from_path, feature_texts, parse_choice, write_language_features
-from phygrasp.schemas import GRASPS, LANGUAGE, read_table, read_tables
+from phygrasp.schemas import GRASPS, LANGUAGE, SPLITS, read_table, read_tables
 from phygrasp.workflow import job
 
 smk = snakemake  # noqa: F821
 with job(smk, "extract_language") as run:
     p = smk.params.language
-    labelled = read_table(smk.input.labelled, GRASPS, ["instance_id"]).column("instance_id")
+    if "kept" in smk.input.keys():  # the challenge set: only the twins it scores are ever read
+        labelled = read_table(smk.input.kept, SPLITS, ["instance_id"]).column("instance_id")
+    else:
+        labelled = read_table(smk.input.labelled, GRASPS, ["instance_id"]).column("instance_id")
     table = read_tables([smk.input.summaries], LANGUAGE, keep_ids=labelled)
     texts = feature_texts(table.column("summary").to_pylist(), table.column("paragraph").to_pylist())
     wanted = [(p["layer"], p["pooling"]), *(parse_choice(c) for c in smk.params.choices)]

@@ -1,19 +1,19 @@
 """Evaluation: every method's ranked contact pairs (the baselines' from ``phygrasp.baselines``),
-their simulated trials, scenarios and tables.
+their simulated trials and tables.
 
 methods.from_predictions(predictions)                              -> RANKED_PAIRS
 methods.evaluate(pairs, method, instances, objects, objects_dir, gripper, sim_cfg, cache_dir, top_k,
                  stop_after_success=...)
                                                                    -> SIM_TRIALS
-scenarios.scenario_objects(root, seed, n_variants) / scenario_instances(objects)
-                                                                   -> (INSTANCES, texts)
 tables.table_rows(methods)                                         -> (Table I rows, Table III rows)
+tables.challenge_table(trials, twins, methods, top_k, evaluated_on) -> Table IV-sim rows
 tables.write_tables(trials, sets, out_dir, ...)                    -> (csv / md / tex paths, metrics)
 steering.steering_rows(trials, pairs, maps, truth, splits, instances, clouds, seed, top_k)
                                                                    -> the counterfactual language table
 steering.write_steering(rows, out_stem)                            -> [csv, md]
 grasp_figure.render_grasps_on_map(clouds, object_id, maps, grasps, title, out_path)
                                                                    -> one instance's top-1 grasps, PNG
+challenge_figure.render_twin_pairs(clouds, rows, out_path, title)  -> one twin pair per pattern, PNG
 rulegraph.plot_rulegraph(names, edges, path)                       -> the workflow's rule graph, PNG
 evaluation_ids(splits, max_objects, seed) / simulated_object_ids(splits)
 """

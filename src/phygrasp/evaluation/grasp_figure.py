@@ -9,6 +9,8 @@ pair a segment between its two contacts, the legend naming the method and its tr
     read_maps(grasp_paths, predicted_path, instance_id)                       -> {panel title: map}
     top1_grasps(pairs, trials, instance_id, evaluated)                        -> [Top1, ...]
     grasp_label(top1)                                                         -> legend text
+    draw_grasps(ax, xyz, value, grasps, title)                                -> legend handles
+    colour_bar(fig, rect)
     render_grasps_on_map(clouds, object_id, maps, grasps, title, out_path)   -> Path
 
 The instance (``figure_instance``): the first of the affordance comparison's instances
@@ -33,7 +35,7 @@ from phygrasp.evaluation.tables import NAMES
 from phygrasp.grasps.figures import draw_cloud
 from phygrasp.grasps.labels import cloud_arrays
 
-# one colour per method of Table I, red for PhyGrasp (none of them a viridis hue of the maps)
+# one colour per method of Table I and the challenge set, reds for PhyGrasp's (none of them a viridis hue of the maps)
 COLOURS = {
     "analytical": "black",
     "physics_blind": "tab:brown",
@@ -42,6 +44,7 @@ COLOURS = {
     "contact_graspnet": "tab:orange",
     "vgn": "tab:purple",
     "phygrasp": "tab:red",
+    "phygrasp_no_language": "lightcoral",  # PhyGrasp's ablation (the challenge set's): a lighter red
 }
 
 
@@ -158,39 +161,52 @@ def grasp_label(top1: Top1) -> str:
     return f"{name}: no pair (a failure in the tables)"
 
 
+def draw_grasps(ax, xyz: np.ndarray, value: np.ndarray, grasps: list[Top1], title: str) -> list:
+    """One 3-D panel: the cloud ``xyz`` (n_points, 3) coloured by ``value`` (n_points,) in [0, 1],
+    each method's top-1 contacts joined by a segment in its colour (round markers: the trial
+    succeeded; crosses: it failed); returns a legend handle per grasp, in order."""
+    from matplotlib.lines import Line2D
+
+    cloud = draw_cloud(ax, xyz, np.asarray(value, dtype=np.float64), size=3)
+    cloud.set_alpha(0.55)
+    ax.set_box_aspect((1, 1, 1), zoom=1.35)  # the cloud fills its panel
+    ax.set_title(title, fontsize=9, y=0.98)
+    handles = []
+    for top1 in grasps:
+        colour, marker = COLOURS.get(top1.method, "tab:blue"), "o" if top1.success else "X"
+        style = dict(color=colour, lw=2.2, marker=marker, ms=8 if top1.success else 10, mec="white", mew=0.8)
+        if top1.p1 is not None:
+            ax.plot(*np.stack([top1.p1, top1.p2]).T, **style, zorder=5)
+        handles.append(Line2D([], [], **style) if top1.p1 is not None else Line2D([], [], linestyle="none"))
+    return handles
+
+
+def colour_bar(fig, rect: tuple[float, float, float, float]) -> None:
+    """The maps' affordance scale in ``rect`` (figure fractions), opaque as the cloud's points are not."""
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    scale = ScalarMappable(Normalize(0, 1), "viridis")
+    fig.colorbar(scale, cax=fig.add_axes(rect)).set_label("affordance", fontsize=8)
+
+
 def render_grasps_on_map(
     clouds: pa.Table, object_id: str, maps: Mapping[str, np.ndarray], grasps: list[Top1], title: str, out_path
 ) -> Path:
-    """One PNG: a 3-D panel per map of ``maps`` (name -> (n_points,) affordance in [0, 1] on the
-    object's CLOUDS points), each method's top-1 contacts joined by a segment in its colour on
-    every panel (round markers: the trial succeeded; crosses: it failed), one legend for all."""
-    from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import Normalize
-    from matplotlib.lines import Line2D
-
+    """One PNG: a ``draw_grasps`` panel per map of ``maps`` (name -> (n_points,) affordance in
+    [0, 1] on the object's CLOUDS points), every panel with every method's top-1 segment, one
+    legend for all."""
     plt = pyplot()
     xyz = cloud_arrays(clouds)[object_id][0]
     rows = (len(grasps) + 1) // 2  # of the legend, in two columns
     fig = plt.figure(figsize=(4.6 * len(maps) + 0.8, 5.0 + 0.2 * rows))
     legend_h = (0.3 + 0.2 * rows) / fig.get_figheight()  # of the figure's height
-    handles = []
     for k, (name, value) in enumerate(maps.items()):
         ax = fig.add_axes(
             (k / len(maps) * 0.93, legend_h, 0.93 / len(maps), 0.9 - legend_h), projection="3d", computed_zorder=False
         )
-        cloud = draw_cloud(ax, xyz, np.asarray(value, dtype=np.float64), size=3)
-        cloud.set_alpha(0.55)
-        ax.set_box_aspect((1, 1, 1), zoom=1.35)  # the cloud fills its panel
-        ax.set_title(name, fontsize=9, y=0.98)
-        for top1 in grasps:
-            colour, marker = COLOURS.get(top1.method, "tab:blue"), "o" if top1.success else "X"
-            style = dict(color=colour, lw=2.2, marker=marker, ms=8 if top1.success else 10, mec="white", mew=0.8)
-            if top1.p1 is not None:
-                ax.plot(*np.stack([top1.p1, top1.p2]).T, **style, zorder=5)
-            if k == 0:
-                handles.append(Line2D([], [], **style) if top1.p1 is not None else Line2D([], [], linestyle="none"))
-    scale = ScalarMappable(Normalize(0, 1), "viridis")  # opaque, as the cloud's points are not
-    fig.colorbar(scale, cax=fig.add_axes((0.94, legend_h + 0.15, 0.012, 0.5))).set_label("affordance", fontsize=8)
+        handles = draw_grasps(ax, xyz, value, grasps, name)
+    colour_bar(fig, (0.94, legend_h + 0.15, 0.012, 0.5))
     fig.suptitle(title, fontsize=10, y=0.98)
     fig.legend(handles, [grasp_label(g) for g in grasps], loc="lower center", ncol=2, fontsize=8, frameon=False)
     return save_figure(fig, out_path, 110)

@@ -3,7 +3,7 @@ tables share with them. Never computed, never mixed into ours: the tables write 
 labelled block (``source`` = "paper").
 
     paper_table(values)       -> DataFrame of Table I or III in our success-table layout
-    paper_scenario_table()    -> DataFrame of Table IV in our scenario-table layout
+    paper_challenge_table()   -> DataFrame of Table IV in our challenge-table layout
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ import pandas as pd
 
 # the success tables' columns: (set, top-k)
 COLUMNS = [("general", 1), ("general", 5), ("hard", 1), ("hard", 5)]
-SCENARIO_COLUMNS = ("banana", "hammer", "bottle")
+# the paper's Table IV objects -> the challenge pattern each stands for (phygrasp.materials.challenge)
+PAPER_PATTERN = {"banana": "fragile_body", "hammer": "heavy_end", "bottle": "slippery_body"}
 # our method (display name) -> the paper's row it stands beside (our stand-ins included)
 PAPER_ROW = {
     "Analytical (upper bound)": "Analytical",
@@ -55,12 +56,14 @@ def paper_table(values: dict[str, tuple]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def paper_scenario_table() -> pd.DataFrame:
-    """The paper's real-robot Table IV (success fractions as %), source "paper"."""
+def paper_challenge_table(top_k: int = 5) -> pd.DataFrame:
+    """The paper's real-robot Table IV (success fractions as %), source "paper": each object's
+    number in its pattern's top-``top_k`` column (its success over five trials); the overall dropped."""
     rows = []
     for (name, condition), vals in PAPER_TABLE_IV.items():
-        row = {"source": "paper", "method": name, "scenario": condition}
-        for col, v in zip((*SCENARIO_COLUMNS, "overall"), vals):
+        row = {"source": "paper", "method": name, "condition": condition}
+        for obj, v in zip(PAPER_PATTERN, vals):
+            col = f"{PAPER_PATTERN[obj]}_top{top_k}"
             row[f"{col}_rate"] = 100.0 * v
             row[col] = f"{100.0 * v:.0f}"
         rows.append(row)

@@ -1,4 +1,4 @@
-"""Tables I, III and IV-sim from simulated trials, with Wilson 95% intervals, as csv, md and tex.
+"""Tables I, III and IV-sim (the challenge set) from simulated trials, with Wilson 95% intervals, as csv, md and tex.
 
 Per instance and method: top-1 success = the rank-0 trial succeeded; top-5 success = any of the
 trials of rank 0..4 succeeded. An instance of the set with no trial for a method (the method gave
@@ -23,8 +23,6 @@ from phygrasp.evaluation.paper import (
     PAPER_TABLE_I,
     PAPER_TABLE_II,
     PAPER_TABLE_III,
-    SCENARIO_COLUMNS,
-    paper_scenario_table,
     paper_table,
 )
 from phygrasp.schemas import TRIAL_REASONS
@@ -114,38 +112,63 @@ def success_table(
 
 
 def tracked_metrics(ours: pd.DataFrame, table: str) -> dict[str, float]:
-    """MLflow metrics of our rows of a success or scenario table: ``<table>.<method key>[.<scenario>].<column>``
+    """MLflow metrics of our rows of a success or challenge table: ``<table>.<method key>[.<condition>].<column>``
     -> rate (%), for every ``*_rate`` column."""
     out = {}
     for _, row in ours.iterrows():
-        stem = ".".join([table, row["key"], *([row["scenario"]] if "scenario" in row else [])])
+        stem = ".".join([table, row["key"], *([row["condition"]] if "condition" in row else [])])
         for col in ours.columns:
             if col.endswith("_rate") and np.isfinite(row[col]):
                 out[f"{stem}.{col[:-5]}"] = float(row[col])
     return out
 
 
-def scenario_table(
-    trials: dict[str, pa.Table], labels: dict[str, tuple[str, str]], methods: list[str], top_k: int = 5
+def challenge_table(
+    trials: dict[str, pa.Table],
+    twins: pd.DataFrame,
+    methods: list[str],
+    top_k: int = 5,
+    evaluated_on: dict[str, list[str]] | None = None,
 ) -> pd.DataFrame:
-    """Table IV-sim: per method and condition, top-``top_k`` success (%) per scenario object and
-    overall, over the object variants, with Wilson intervals."""
+    """Table IV-sim: per method and condition (normal, challenging), top-1 and top-``top_k``
+    success (%) per challenge pattern over the kept twins (``twins``: CHALLENGE_TWINS rows), with
+    Wilson intervals; a method in ``evaluated_on`` is scored on those instances only."""
+    from phygrasp.materials.challenge import CONDITIONS, PATTERNS
+
+    kept = twins[twins.kept]
     rows = []
     for m in methods:
-        for condition in ("normal", "challenging"):
-            row = {"source": "ours", "key": m, "method": NAMES.get(m, m), "scenario": condition}
-            for col in (*SCENARIO_COLUMNS, "overall"):
-                ids = [i for i, (obj, cond) in labels.items() if cond == condition and col in (obj, "overall")]
-                r = rate(trials[m], sorted(ids), top_k)
-                row.update({f"{col}_{f}": r[f] for f in ("rate", "lo", "hi", "k", "n")})
-                row[col] = _cell(r)
+        only = set((evaluated_on or {}).get(m, ())) or None
+        for condition in CONDITIONS:
+            row = {"source": "ours", "key": m, "method": NAMES.get(m, m), "condition": condition}
+            for pattern in PATTERNS:
+                ids = kept[(kept.pattern == pattern) & (kept.condition == condition)].instance_id
+                ids = sorted(i for i in ids if only is None or i in only)
+                for k in (1, top_k):
+                    r, col = rate(trials[m], ids, k), f"{pattern}_top{k}"
+                    row.update({f"{col}_{f}": r[f] for f in ("rate", "lo", "hi", "k", "n")})
+                    row[col] = _cell(r)
             rows.append(row)
     return pd.DataFrame(rows)
 
 
+def column_header(column: str) -> str:
+    """ "fragile_body_top5" -> "Fragile body top-5"."""
+    name, k = column.rsplit("_top", 1)
+    return f"{name.replace('_', ' ').capitalize()} top-{k}"
+
+
+def challenge_columns(top_k: int = 5) -> list[str]:
+    """Table IV-sim's columns: every pattern's top-1 and top-``top_k``."""
+    from phygrasp.materials.challenge import PATTERNS
+
+    return [f"{p}_top{k}" for p in PATTERNS for k in (1, top_k)]
+
+
 def _markdown(df: pd.DataFrame, cols: list[str], headers: list[str]) -> str:
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in df.reindex(columns=cols).itertuples(index=False)]
+    rows = df.reindex(columns=cols).itertuples(index=False)
+    lines += ["| " + " | ".join("–" if pd.isna(v) else str(v) for v in row) + " |" for row in rows]
     return "\n".join(lines)
 
 
@@ -174,7 +197,7 @@ def write_table(
 ) -> list[Path]:
     """``out_stem``.csv (ours and paper rows, all numbers), .md and .tex (ours, then the paper's
     numbers as a separately labelled reference block; none when ``paper`` is None). ``kind``:
-    "success" (Tables I, III), "affordance" (Table II), "scenario" (Table IV-sim) or "outcomes"
+    "success" (Tables I, III), "affordance" (Table II), "challenge" (Table IV-sim) or "outcomes"
     (``outcomes.outcome_table``)."""
     out_stem = Path(out_stem)
     out_stem.parent.mkdir(parents=True, exist_ok=True)
@@ -202,8 +225,9 @@ def write_table(
             "(evaluation.stop_after_success; top-k success and the collision share are unchanged by it)."
         )
     else:
-        cols = ["method", "scenario", *SCENARIO_COLUMNS, "overall"]
-        headers = ["Method", "Scenario", "Banana", "Hammer", "Bottle", "Overall"]
+        pattern_cols = [c for c in ours.columns if f"{c}_rate" in ours.columns]  # challenge_columns
+        cols = ["method", "condition", *pattern_cols]
+        headers = ["Method", "Condition", *(column_header(c) for c in pattern_cols)]
     note = " ".join([note, *notes])
     csv = out_stem.with_suffix(".csv")
     pd.concat([ours, paper], ignore_index=True).to_csv(csv, index=False)  # concat skips a None paper
@@ -234,13 +258,10 @@ def write_tables(
     out_dir: Path,
     main_methods: list[str],
     ablation_methods: list[str],
-    scenario_trials: dict[str, pa.Table] | None = None,
-    scenario_labels: dict[str, tuple[str, str]] | None = None,
-    scenario_methods: list[str] | None = None,
     evaluated_on: dict[str, list[str]] | None = None,
     check_pairs: list[tuple[str, str]] = (),
 ) -> tuple[dict[str, list[Path]], dict[str, float]]:
-    """Tables I and III (and IV-sim when scenario trials are given) under ``out_dir``; methods in
+    """Tables I and III under ``out_dir``; methods in
     ``evaluated_on`` are scored on those instances only (``success_table``). ``check_pairs``
     (unchecked, checked) method pairs give the companion table ``table1_check``: each learned
     method without, then with the cloud-only pair check (an empty table when none). The trials of
@@ -289,15 +310,6 @@ def write_tables(
         "Trial outcomes: how the simulated trials of the general test set ended (% of each method's trials)",
         "outcomes",
     )
-    if scenario_trials is not None:
-        ours["table4_sim"] = scenario_table(scenario_trials, scenario_labels, scenario_methods)
-        written["table4_sim"] = write_table(
-            ours["table4_sim"],
-            paper_scenario_table(),
-            out_dir / "table4_sim",
-            "Table IV-sim: the paper's real-world scenarios in simulation (top-5)",
-            "scenario",
-        )
     metrics = {k: v for name, df in ours.items() for k, v in tracked_metrics(df, name).items()}
     metrics |= outcome_metrics(outcomes)
     return written, metrics

@@ -12,6 +12,9 @@ the same whatever the shard it falls in.
 
     stats.dataset_counts(instances) / stats.plot_dataset_stats(instances, out_png)
                                         the dataset statistics figure (the paper's Fig. 3)
+    challenge.challenge_instances(objects, materials, twins_per_object, grip_force, seed) /
+    challenge.select_twins(instances, grasps, rejects, min_cut)
+                                        the challenge set's twins (Table IV-sim)
 """
 
 from __future__ import annotations

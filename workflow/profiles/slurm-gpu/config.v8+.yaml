@@ -112,9 +112,60 @@ set-resources:
     mem_mb: 4096
     runtime: 240
     cpus_per_task: 1
-  evaluate_scenarios:      # Table IV-sim: 30 instances, ~10 min on one core (Contact-GraspNet dominates)
-    mem_mb: 8192
+  # the challenge set (Table IV-sim): the test set's rules on its twins of the test objects
+  make_challenge_instances:
+    mem_mb: 2048
+    runtime: 10
+    cpus_per_task: 1
+  summarise_challenge:     # as summarise_instances
+    mem_mb: 4096
     runtime: 120
+    cpus_per_task: 1
+  label_challenge:         # ~0.08 s per twin on one core
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  select_challenge_twins:
+    mem_mb: 2048
+    runtime: 10
+    cpus_per_task: 1
+  extract_language_challenge:
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  predict_challenge:       # mem_mb and runtime computed by the rule
+    cpus_per_task: 1
+  rank_analytical_challenge:
+    mem_mb: 2048
+    runtime: 30
+    cpus_per_task: 1
+  rank_physics_blind_challenge:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  rank_check_control_challenge:
+    mem_mb: 2048
+    runtime: 30
+    cpus_per_task: 1
+  rank_contact_graspnet_challenge:
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  predict_vgn_challenge:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  simulate_challenge:
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
+  make_challenge_table:
+    mem_mb: 2048
+    runtime: 15
+    cpus_per_task: 1
+  plot_challenge_twins:
+    mem_mb: 2048
+    runtime: 10
     cpus_per_task: 1
   train_vgn:                 # mem_mb and runtime computed by the rule
     cpus_per_task: 1
