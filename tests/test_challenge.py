@@ -150,3 +150,20 @@ def test_only_twins_whose_challenge_is_real_are_scored():
     assert sorted(df.instance_id) == ["o:1000", "o:1001", "o:1008", "o:1009"]
     assert (df.split == "test").all() and not df.hard.any()
     assert pd.isna(df.judge_answer).all()
+
+
+def test_a_challenge_set_that_keeps_no_twin_reads_as_empty(tmp_path):
+    # every method's rule reads its shard's instances with the kept ids: none must mean no rows, not a crash
+    from phygrasp.schemas import read_tables, write_table
+
+    rows = ch.select_twins(*_twin_tables({(0, "normal"): 0.4, (0, "challenging"): 0.4}), min_cut=0.5)
+    kept = ch.challenge_splits(rows)
+    assert kept.num_rows == 0
+    path = tmp_path / "splits.parquet"
+    write_table(
+        ch.challenge_splits(ch.select_twins(*_twin_tables({(0, "normal"): 0.4, (0, "challenging"): 0.1}), 0.5)),
+        path,
+        SPLITS,
+    )
+    assert read_tables([path], SPLITS, keep_ids=kept.column("instance_id").to_pylist()).num_rows == 0
+    assert read_tables([path], SPLITS, keep_ids=["o:1001"]).num_rows == 1

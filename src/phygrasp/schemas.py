@@ -368,8 +368,8 @@ def read_tables(paths, schema: pa.Schema, columns=None, keep_ids=None, id_column
     tables = []
     for p in paths:  # filter shard by shard, so only the kept rows of each are ever held together
         table = read_table(p, schema, wanted)
-        if keep is not None:
-            table = table.filter(pc.is_in(table.column(key), value_set=keep))
+        if keep is not None:  # cast: an empty id list has no type of its own
+            table = table.filter(pc.is_in(table.column(key), value_set=keep.cast(table.column(key).type)))
         tables.append(table)
     table = pa.concat_tables(tables) if tables else schema.empty_table()
     return table.select(columns) if columns else table
