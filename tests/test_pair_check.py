@@ -87,6 +87,9 @@ def test_baseline_pairs_are_filtered_in_order_and_reranked():
     assert [(r["instance_id"], r["rank"]) for r in rows] == [("box:0", 0), ("box:0", 1), ("box:0", 2), ("box:1", 0)]
     assert [r["score"] for r in rows[:3]] == pytest.approx([2 / 3, 1 / 3, 0.0])
     assert counts == {"valid": 3, "too_wide": 0, "too_narrow": 0, "not_antipodal": 2, "pad_collision": 0}
+    # a method with no pair on the shard (a challenge set that keeps no twin) checks nothing
+    none, counts = check_pairs(pairs.slice(0, 0), clouds, {}, {"antipodal_deg": 15.0, "pad_tolerance": 0.0005}, GRIPPER)
+    assert none.num_rows == 0 and none.schema.equals(RANKED_PAIRS) and sum(counts.values()) == 0
 
 
 # --- every decision at its boundary, from both sides, on hand-built clouds -------------------------

@@ -57,7 +57,8 @@ def check_pairs(
     reason = np.zeros(len(iid), np.int8)
     checks: dict[str, CloudPairCheck] = {}
     bounds = [k for k in range(1, len(iid)) if iid[k] != iid[k - 1]]
-    for start, stop in zip([0, *bounds], [*bounds, len(iid)]):
+    groups = list(zip([0, *bounds], [*bounds, len(iid)])) if iid else []  # (start, stop) per instance
+    for start, stop in groups:
         rows = slice(start, stop)
         oid = instance_object[iid[start]]
         if oid not in checks:
@@ -72,7 +73,7 @@ def check_pairs(
             )
         reason[rows] = checks[oid].check_contacts(p1[rows], p2[rows])
     keep = reason == 0
-    for start, stop in zip([0, *bounds], [*bounds, len(iid)]):
+    for start, stop in groups:
         keep[start:stop] |= not keep[start:stop].any()
     kept = t.filter(pa.array(keep))
     counts = {name: int((reason == c).sum()) for c, name in enumerate(CHECK_REASONS)}
