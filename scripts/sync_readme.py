@@ -31,6 +31,7 @@ DEFAULT_FILES = ("README.md", "docs/*.md", "bench/RESULTS.md")
 FIGURES = {
     "results/figures/rule_graph.png": "docs/img/rule_graph.png",
     "results/figures/grasps_on_map.png": "docs/img/grasps_on_map.png",
+    "results/figures/challenge_twins.png": "docs/img/challenge_twins.png",
 }
 BEGIN = re.compile(r"<!-- BEGIN generated: (?P<src>\S+) -->")
 END = "<!-- END generated -->"
