@@ -54,6 +54,9 @@ def test_no_language_uses_the_neutral_feature(tables):
     )
     with pytest.raises(ValueError, match="neutral"):
         without.language_for("no_language")
+    # no instance at all (a challenge set that keeps no twin): no rows, the neutral feature's width
+    empty = _data({**tables, "language": tables["language"].slice(0, 0)})
+    assert empty.language_for("no_language").shape == (0, len(tables["neutral"]))
 
 
 def test_sample_batch_draws_labelled_pairs_and_masks_missing_negatives(tables):

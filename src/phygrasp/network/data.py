@@ -91,6 +91,8 @@ class BridgeData:
             return self.language
         if self.neutral is None:
             raise ValueError("variant no_language needs the neutral sentence's feature (neutral_feature=...)")
+        if not len(self.language):  # no instance (a challenge set that keeps no twin): its width is unknown
+            return np.zeros((0, len(self.neutral)), np.float32)
         if self.neutral.shape != (self.language.shape[1],):
             raise ValueError(
                 f"neutral feature has shape {self.neutral.shape}, language features are {self.language.shape[1]}-d"
