@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from phygrasp.evaluation.paper import COLUMNS, PAPER_ROW
-from phygrasp.evaluation.tables import column_header
+from phygrasp.evaluation.tables import column_header, rate_columns
 
 HEADERS = {
     "general_top1": "General top-1",
@@ -57,7 +57,7 @@ def side_by_side(csv: Path, kind: str) -> str:
     if kind == "success":
         cols = [f"{s}_top{k}" for s, k in COLUMNS]
     else:  # challenge: every pattern's top-1 and top-k (tables.challenge_columns)
-        cols = [c for c in ours.columns if f"{c}_rate" in ours.columns and c != "source"]
+        cols = rate_columns(ours)
     index = ["method"] if kind == "success" else ["method", "condition"]
     ref = paper.set_index(index)
     head = ["Method"] + (["Condition"] if kind == "challenge" else [])

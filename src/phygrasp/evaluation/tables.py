@@ -152,6 +152,11 @@ def challenge_table(
     return pd.DataFrame(rows)
 
 
+def rate_columns(df: pd.DataFrame) -> list[str]:
+    """The formatted cell columns of a table's rows (those with a ``<column>_rate`` twin), in order."""
+    return [c for c in df.columns if f"{c}_rate" in df.columns]
+
+
 def column_header(column: str) -> str:
     """ "fragile_body_top5" -> "Fragile body top-5"."""
     name, k = column.rsplit("_top", 1)
@@ -225,7 +230,7 @@ def write_table(
             "(evaluation.stop_after_success; top-k success and the collision share are unchanged by it)."
         )
     else:
-        pattern_cols = [c for c in ours.columns if f"{c}_rate" in ours.columns]  # challenge_columns
+        pattern_cols = rate_columns(ours)  # challenge_columns
         cols = ["method", "condition", *pattern_cols]
         headers = ["Method", "Condition", *(column_header(c) for c in pattern_cols)]
     note = " ".join([note, *notes])
