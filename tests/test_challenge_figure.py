@@ -74,6 +74,31 @@ def test_the_ground_truth_maps_are_read_per_instance(tmp_path):
         challenge_figure.read_affordance([tmp_path / "grasps.parquet"], ["o0:1001", "o0:1002"])
 
 
+def test_each_methods_pairs_are_read_once_for_all_the_drawn_instances(tmp_path, monkeypatch):
+    from phygrasp import schemas
+
+    clouds = sphere_cloud()
+    xyz = clouds.column("xyz")[0].as_py()
+    ids = ["o0:1000", "o0:1001", "o0:1002"]
+    rows = [(i, r, xyz[r], xyz[-1 - r], [0, 0, 1], [0, 0, -1]) for i in ids for r in (1, 0)]
+    schemas.write_table(pairs(rows), tmp_path / "pairs.parquet", schemas.RANKED_PAIRS)
+    read_tables, reads = schemas.read_tables, []
+
+    def counted(paths, *args, **kwargs):
+        reads.append(list(paths))
+        return read_tables(paths, *args, **kwargs)
+
+    monkeypatch.setattr(schemas, "read_tables", counted)
+    owner = dict.fromkeys(ids[:2], "o0")  # o0:1002 is not drawn
+    paths = {"analytical": [tmp_path / "pairs.parquet"]}
+    got = grasp_figure.read_simulated_pairs(paths, [], list(owner), clouds, owner, {}, None)
+    assert len(reads) == 1 and list(got) == ids[:2]
+    for i, by_method in got.items():
+        mine = by_method["analytical"]
+        assert mine.column("instance_id").to_pylist() == [i, i] and mine.column("rank").to_pylist() == [0, 1]
+        assert np.allclose(mine.column("p1")[0].as_py(), xyz[0])
+
+
 def test_the_grid_draws_every_twin_with_its_own_legend(tmp_path):
     clouds = sphere_cloud()
     xyz = clouds.column("xyz")[0].as_py()

@@ -134,6 +134,25 @@ def test_from_predictions_renumbers_ranks_per_instance():
     assert [p[0] for p in out.column("p1").to_pylist()] == [1, 3, 2, 0]
 
 
+def test_trials_are_split_method_major_over_shards(tmp_path):
+    from phygrasp.schemas import write_table
+
+    names, shards = ["analytical", "vgn"], 3
+    paths = []
+    for m in names:  # the rules' order: every shard of a method, then the next method's
+        for s in range(shards):
+            row = {"instance_id": f"{m}:{s}", "method": m, "rank": 0, "success": True, "reason": "success"}
+            row |= {"max_force_per_part": [1.0], "lift_height": 0.1, "duration_s": 0.01}
+            paths.append(tmp_path / f"{m}-{s}.parquet")
+            write_table(pa.Table.from_pylist([row], schema=SIM_TRIALS), paths[-1], SIM_TRIALS)
+    trials = methods.read_method_trials(paths, names)
+    assert list(trials) == names
+    for m in names:
+        assert trials[m].column("instance_id").to_pylist() == [f"{m}:{s}" for s in range(shards)]
+    with pytest.raises(ValueError, match="5 trial files"):
+        methods.read_method_trials(paths[:-1], names)
+
+
 def test_evaluate_simulates_the_top_k_of_each_instance(world):
     w = world
     inst = w["instances"].filter(

@@ -263,7 +263,6 @@ rule plot_challenge_twins:
         gripper=config["gripper"],
         max_objects={m: EVAL["contact_graspnet"]["max_objects"] for m in CHALLENGE_METHODS if m == "contact_graspnet"},
         seed=config["seed"],
-        n_shards=len(SHARDS),
     script:
         "../scripts/plot_challenge_twins.py"
 

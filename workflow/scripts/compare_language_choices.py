@@ -3,6 +3,7 @@ from pathlib import Path
 import pandas as pd
 
 from phygrasp.evaluation.language_choice import NO_LANGUAGE, choice_rows, write_language_choice
+from phygrasp.evaluation.methods import read_method_trials
 from phygrasp.features.language import POOLINGS, read_language_features
 from phygrasp.schemas import GRASPS, PREDICTED_AFFORDANCE, SIM_TRIALS, SPLITS, read_table, read_tables
 from phygrasp.tracking import log_parent_artifacts
@@ -11,8 +12,7 @@ from phygrasp.workflow import job
 smk = snakemake  # noqa: F821
 with job(smk, "compare_language_choices") as run:
     i, choices = smk.input, smk.params.choices
-    n_shards = len(i.trials) // len(choices)
-    trials = {c: read_tables(i.trials[n * n_shards : (n + 1) * n_shards], SIM_TRIALS) for n, c in enumerate(choices)}
+    trials = read_method_trials(i.trials, choices)
     maps = {c: read_table(path, PREDICTED_AFFORDANCE) for c, path in zip(choices, i.maps)}
     info = read_language_features(i.configured_features)[2]  # the layer a null features.language.layer resolved to
     configured = f"{info['layer']}-{next(k for k, v in POOLINGS.items() if v == info['pooling'])}"

@@ -1,7 +1,8 @@
 from phygrasp.evaluation import evaluation_ids
+from phygrasp.evaluation.methods import read_method_trials
 from phygrasp.evaluation.paper import paper_challenge_table
 from phygrasp.evaluation.tables import challenge_table, tracked_metrics, write_table
-from phygrasp.schemas import CHALLENGE_TWINS, SIM_TRIALS, SPLITS, read_table, read_tables
+from phygrasp.schemas import CHALLENGE_TWINS, SPLITS, read_table
 from phygrasp.tracking import log_parent_artifacts, log_parent_metrics
 from phygrasp.workflow import job
 
@@ -9,8 +10,7 @@ smk = snakemake  # noqa: F821
 with job(smk, "make_challenge_table") as run:
     p = smk.params
     twins = read_table(smk.input.twins, CHALLENGE_TWINS).to_pandas()
-    n = len(smk.input.trials) // len(p.methods)  # method-major, one file per shard
-    trials = {m: read_tables(smk.input.trials[k * n : (k + 1) * n], SIM_TRIALS) for k, m in enumerate(p.methods)}
+    trials = read_method_trials(smk.input.trials, p.methods)
     splits = read_table(smk.input.splits, SPLITS)
     subsets = {m: evaluation_ids(splits, k, p.seed) for m, k in p.max_objects.items() if k is not None}
     ours = challenge_table(trials, twins, p.methods, p.top_k, subsets)

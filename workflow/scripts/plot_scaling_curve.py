@@ -1,7 +1,8 @@
 from pathlib import Path
 
+from phygrasp.evaluation.methods import read_method_trials
 from phygrasp.evaluation.scaling import plot_scaling, scaling_points, write_scaling
-from phygrasp.schemas import GRASPS, PREDICTED_AFFORDANCE, SIM_TRIALS, SPLITS, read_table, read_tables
+from phygrasp.schemas import GRASPS, PREDICTED_AFFORDANCE, SPLITS, read_table, read_tables
 from phygrasp.tracking import log_parent_artifacts
 from phygrasp.workflow import job
 
@@ -9,18 +10,11 @@ smk = snakemake  # noqa: F821
 with job(smk, "plot_scaling_curve") as run:
     i, p = smk.input, smk.params
     splits = read_table(i.splits, SPLITS).to_pandas()
-    n_shards = len(i.trials) // max(len(p.points), 1)
-    trials = {
-        tuple(k): read_tables(i.trials[n * n_shards : (n + 1) * n_shards], SIM_TRIALS) for n, k in enumerate(p.points)
-    }
+    trials = read_method_trials(i.trials, [tuple(k) for k in p.points])
     maps = {tuple(k): read_table(path, PREDICTED_AFFORDANCE) for k, path in zip(p.points, i.maps)}
-    per_variant = len(i.full_trials) // len(p.variants)  # the whole training set: the main run's models
-    for n, (variant, m) in enumerate(zip(p.variants, i.full_maps)):
-        shards = i.full_trials[n * per_variant : (n + 1) * per_variant]
-        trials[(variant, 1.0)], maps[(variant, 1.0)] = (
-            read_tables(shards, SIM_TRIALS),
-            read_table(m, PREDICTED_AFFORDANCE),
-        )
+    full = read_method_trials(i.full_trials, p.variants)  # the whole training set: the main run's models
+    for variant, m in zip(p.variants, i.full_maps):
+        trials[(variant, 1.0)], maps[(variant, 1.0)] = full[variant], read_table(m, PREDICTED_AFFORDANCE)
     val_ids = list(splits[splits.split == "val"].instance_id)
     truth = read_tables(i.grasps, GRASPS, columns=["instance_id", "affordance"], keep_ids=val_ids)
     points = scaling_points(trials, maps, truth, splits, int((splits.split == "train").sum()), "val")

@@ -5,6 +5,7 @@ methods.from_predictions(predictions)                              -> RANKED_PAI
 methods.evaluate(pairs, method, instances, objects, objects_dir, gripper, sim_cfg, cache_dir, top_k,
                  stop_after_success=...)
                                                                    -> SIM_TRIALS
+methods.read_method_trials(paths, methods)                         -> {method: SIM_TRIALS}
 tables.table_rows(methods)                                         -> (Table I rows, Table III rows)
 tables.challenge_table(trials, twins, methods, top_k, evaluated_on) -> Table IV-sim rows
 tables.write_tables(trials, sets, out_dir, ...)                    -> (csv / md / tex paths, metrics)

@@ -4,8 +4,8 @@ pair a segment between its two contacts, the legend naming the method and its tr
 
     figure_instance(splits, trials, n, seed)                                  -> instance id
     simulated_pairs(pairs, instance_id, clouds, owner, pair_check, gripper)  -> RANKED_PAIRS
-    read_simulated_pairs(paths, from_predictions, instance_id, clouds, owner, pair_check, gripper)
-                                                                              -> {method: RANKED_PAIRS}
+    read_simulated_pairs(paths, from_predictions, instance_ids, clouds, owner, pair_check, gripper)
+                                                                              -> {instance id: {method: RANKED_PAIRS}}
     read_maps(grasp_paths, predicted_path, instance_id)                       -> {panel title: map}
     top1_grasps(pairs, trials, instance_id, evaluated)                        -> [Top1, ...]
     grasp_label(top1)                                                         -> legend text
@@ -21,7 +21,7 @@ else the comparison's first instance (the methods without a trial then say why i
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -82,26 +82,30 @@ def simulated_pairs(
 def read_simulated_pairs(
     paths: Mapping[str, list],
     from_predictions,
-    instance_id: str,
+    instance_ids: Sequence[str],
     clouds: pa.Table,
     owner: Mapping[str, str],
     pair_check: Mapping[str, Mapping],
     gripper,
-) -> dict[str, pa.Table]:
-    """Every method's ``simulated_pairs`` of ``instance_id``, read from its files (``paths``: method
-    -> its ranked pairs, every shard's; PREDICTIONS for the methods in ``from_predictions``, else
-    RANKED_PAIRS); ``pair_check``: method -> the check it is held to (absent: none)."""
+) -> dict[str, dict[str, pa.Table]]:
+    """Instance -> every method's ``simulated_pairs`` of it, for each of ``instance_ids``, each
+    method's files (``paths``: method -> its ranked pairs, every shard's; PREDICTIONS for the
+    methods in ``from_predictions``, else RANKED_PAIRS) read once for all of them; ``pair_check``:
+    method -> the check it is held to (absent: none)."""
     from phygrasp.evaluation.methods import from_predictions as as_ranked
     from phygrasp.schemas import PREDICTIONS, RANKED_PAIRS, read_tables
 
-    out = {}
-    for method, files in paths.items():
-        if method in from_predictions:
-            ranked = as_ranked(read_tables(files, PREDICTIONS, keep_ids=[instance_id]))
-        else:
-            ranked = read_tables(files, RANKED_PAIRS, keep_ids=[instance_id])
-        out[method] = simulated_pairs(ranked, instance_id, clouds, owner, pair_check.get(method), gripper)
-    return out
+    keep = list(instance_ids)
+    ranked = {
+        method: as_ranked(read_tables(files, PREDICTIONS, keep_ids=keep))
+        if method in from_predictions
+        else read_tables(files, RANKED_PAIRS, keep_ids=keep)
+        for method, files in paths.items()
+    }
+    return {
+        i: {m: simulated_pairs(t, i, clouds, owner, pair_check.get(m), gripper) for m, t in ranked.items()}
+        for i in keep
+    }
 
 
 def read_maps(grasp_paths, predicted_path, instance_id: str) -> dict[str, list]:

@@ -9,13 +9,14 @@ contacts and outward normals in the object frame and the method's score:
 
 ``check_pairs`` applies the network's cloud-only pair check (``phygrasp.grasps.pair_check``) to a
 learned baseline's ranked pairs, so that every learned method is held to the same test;
-``evaluate`` simulates the first ``top_k`` pairs of every instance (SIM_TRIALS rows).
+``evaluate`` simulates the first ``top_k`` pairs of every instance (SIM_TRIALS rows);
+``read_method_trials`` reads several methods' simulated shards back, one table per method.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ import pyarrow.compute as pc
 from phygrasp.baselines.ranked import vecs
 from phygrasp.gripper import Gripper
 from phygrasp.objects import load_parts
-from phygrasp.schemas import RANKED_PAIRS, SIM_TRIALS
+from phygrasp.schemas import RANKED_PAIRS, SIM_TRIALS, read_tables
 
 log = logging.getLogger(__name__)
 
@@ -123,3 +124,12 @@ def evaluate(
             for k in ("success", "reason", "max_force_per_part", "lift_height", "duration_s"):
                 out[k].append(res[k])
     return pa.Table.from_pydict(out, schema=SIM_TRIALS)
+
+
+def read_method_trials(paths: Sequence, methods: Sequence[str]) -> dict[str, pa.Table]:
+    """Method -> its SIM_TRIALS, from ``paths`` listed method-major as the rules' ``expand`` lists
+    them: every shard of the first of ``methods``, then every shard of the next, and so on."""
+    n_shards = len(paths) // max(len(methods), 1)
+    if n_shards * len(methods) != len(paths):
+        raise ValueError(f"{len(paths)} trial files do not split into {len(methods)} methods' shards")
+    return {m: read_tables(paths[k * n_shards : (k + 1) * n_shards], SIM_TRIALS) for k, m in enumerate(methods)}
