@@ -32,6 +32,7 @@ gripper:
   min_width: 0.0           # m
   grip_force: 20.0         # N per finger, force-controlled squeeze
   contact_radius: 0.01     # m, soft-finger pad radius
+  max_force: 70.0          # N, the largest squeeze the hand can apply (Franka: 70 N continuous)
 
 grasps:                    # analytical labels, docs/force-model.md
   n_points: 2048           # surface cloud points per object

@@ -12,7 +12,7 @@ def test_defaults_fill_every_section():
     cfg = config.validate({})
     assert cfg["materials"]["configs_per_object"] == 8
     assert cfg["objects"]["real_size"]["mug"] == 0.1
-    assert cfg["gripper"]["grip_force"] == 20.0
+    assert cfg["gripper"]["grip_force"] == 20.0 and cfg["gripper"]["max_force"] == 70.0
 
 
 def test_shipped_config_and_ci_subset_are_valid():
@@ -41,6 +41,8 @@ def test_shipped_config_and_ci_subset_are_valid():
         ({"objects": {"source": "meshes"}}, "objects.meshes.root"),
         ({"objects": {"meshes": {"units": "inch"}}}, "objects.meshes.units"),
         ({"shards": 0}, "shards"),
+        ({"gripper": {"max_force": 0}}, "gripper.max_force"),
+        ({"gripper": {"grip_force": 80.0}}, "gripper.grip_force"),  # above the default max_force, 70 N
         # YAML reads an unquoted off as False
         (yaml.safe_load("simulation: {coacd_preprocess_mode: off}"), "simulation.coacd_preprocess_mode"),
     ],

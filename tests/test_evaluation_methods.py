@@ -16,7 +16,7 @@ from phygrasp.materials import load_materials
 from phygrasp.materials.challenge import challenge_instances
 from phygrasp.objects.catalog import build_objects
 from phygrasp.objects.generator import generate_object, write_object
-from phygrasp.schemas import PREDICTIONS, RANKED_PAIRS, SIM_TRIALS
+from phygrasp.schemas import FORCED_PAIRS, PREDICTIONS, RANKED_PAIRS, SIM_TRIALS
 
 PARAMS = {"n_samples": 300}
 
@@ -142,7 +142,7 @@ def test_trials_are_split_method_major_over_shards(tmp_path):
     for m in names:  # the rules' order: every shard of a method, then the next method's
         for s in range(shards):
             row = {"instance_id": f"{m}:{s}", "method": m, "rank": 0, "success": True, "reason": "success"}
-            row |= {"max_force_per_part": [1.0], "lift_height": 0.1, "duration_s": 0.01}
+            row |= {"max_force_per_part": [1.0], "lift_height": 0.1, "grip_force": 20.0, "duration_s": 0.01}
             paths.append(tmp_path / f"{m}-{s}.parquet")
             write_table(pa.Table.from_pylist([row], schema=SIM_TRIALS), paths[-1], SIM_TRIALS)
     trials = methods.read_method_trials(paths, names)
@@ -197,3 +197,25 @@ def test_stopping_after_a_success_keeps_every_top_k_success_and_collision(world)
     reasons = list(zip(full.column("reason").to_pylist(), stopped.column("reason").to_pylist()))
     assert any(b == "after_success" for _, b in reasons)  # the fixture has ranks after a success
     assert [a == "collision_on_approach" for a, _ in reasons] == [b == "collision_on_approach" for _, b in reasons]
+
+
+def test_forced_pairs_close_at_their_own_force_and_the_trials_record_it(world):
+    """FORCED_PAIRS: each pair closes at its grip_force (capped at max_force), as every trial
+    records; at the gripper's own 20 N they are the RANKED_PAIRS trials bit for bit."""
+    w = world
+    pairs = analytical.analytical(w["grasps"], 0)
+    inst = w["instances"].filter(pa.compute.is_in(w["instances"].column("instance_id"), pairs.column("instance_id")))
+    args = ("analytical", inst, w["objects"], w["root"] / "objects", Gripper(), {}, w["root"] / "cache", 3)
+    fixed = methods.evaluate(pairs, *args, stop_after_success=False)
+    assert set(fixed.column("grip_force").to_pylist()) == {20.0}
+
+    def forced(force):
+        return pairs.append_column("grip_force", pa.array(force, pa.float64())).cast(FORCED_PAIRS)
+
+    at_20 = methods.evaluate(forced(np.full(pairs.num_rows, 20.0)), *args, stop_after_success=False)
+    assert at_20.drop(["duration_s"]).equals(fixed.drop(["duration_s"]))
+    force = np.where(pairs.column("rank").to_numpy() % 2 == 0, 12.0, 95.0)
+    varied = methods.evaluate(forced(force), *args, stop_after_success=False)
+    want = {(r["instance_id"], r["rank"]): min(f, 70.0) for r, f in zip(pairs.to_pylist(), force)}
+    assert [want[(r["instance_id"], r["rank"])] for r in varied.to_pylist()] == varied.column("grip_force").to_pylist()
+    assert varied.column("reason").to_pylist() != fixed.column("reason").to_pylist()  # the force mattered

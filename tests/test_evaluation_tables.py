@@ -22,6 +22,7 @@ def trials_of(outcomes: dict[str, str], method: str = "m") -> pa.Table:
             "reason": "success" if c == "1" else "slipped",
             "max_force_per_part": [1.0],
             "lift_height": 0.1,
+            "grip_force": 20.0,
             "duration_s": 0.01,
         }
         for iid, s in outcomes.items()

@@ -44,6 +44,7 @@ def trials(rows: list[tuple[str, int, str]], method: str = "m") -> pa.Table:
                 "reason": reason,
                 "max_force_per_part": [1.0],
                 "lift_height": 0.1,
+                "grip_force": 20.0,
                 "duration_s": 0.01,
             }
             for iid, rank, reason in rows

@@ -123,7 +123,7 @@ def test_hammer_handle_far_from_the_head_fails_on_torque():
     assert side_grasp(union, com[0] - 0.01, 1, mass, com, grip)[0] == "feasible"  # handle, 1 cm from the COM
     assert side_grasp(union, HEAD_CENTER[0], 0, mass, com, grip)[0] == "feasible"  # across the head
     # the failure is the torque: with gravity alone, an unlimited gripper and unbreakable parts, s* grows as m g d / (2 gamma)
-    strong = Gripper(grip_force=1e4)
+    strong = Gripper(grip_force=1e4, max_force=1e4)
     gamma = soft_finger_gamma(WOOD[0], strong.contact_radius)
     s = np.array([side_grasp(union, x, 1, mass, com, strong, tilt=0.0, fmax=(1e9, 1e9))[1] for x in far])
     np.testing.assert_allclose(s, mass * G0 * (com[0] - np.array(far)) / (2 * gamma), rtol=0.03)

@@ -196,7 +196,7 @@ def test_fragility_decides_at_each_contacts_normal_force_from_both_sides(screen,
 def test_bounds_bracket_every_wrench_and_the_joint_squeeze_is_their_max():
     """L_k <= s_k* <= U_k and T_k <= t_k* for each wrench alone (solved without screens), and the
     screened K-wrench check returns s* = max_k s_k*: the decomposition of docs/force-model.md §5."""
-    grip = Gripper(grip_force=1e4)  # nothing exceeds: every s* is computed
+    grip = Gripper(grip_force=1e4, max_force=1e4)  # nothing exceeds: every s* is computed
     gravities = disturbance_gravities(G0, 10)
     probs = random_problems(120, seed=2)
     joint = ForceChecker(grip, gravities)

@@ -155,7 +155,8 @@ def check_one(checker, prob: dict, **kw):
 class CvxpyForceCheck:
     """An independent formulation of the same force check in cvxpy (test/bench only): world-frame
     force vectors, ONE squeeze shared by all K wrenches in a joint problem (no decomposition, no
-    screens), then the fragility problem at the grip force. ``compiled=True`` builds parametrised
+    screens), then the fragility problem at the grip force, and (``squeeze_limit``) the largest
+    squeeze within the parts' limits, jointly over all wrenches. ``compiled=True`` builds parametrised
     problems once and re-solves (fast, for tests); ``compiled=False`` builds a fresh cvxpy problem
     for every pair, as the authors did."""
 
@@ -169,32 +170,42 @@ class CvxpyForceCheck:
             self.par["axis"] = cp.Parameter(3)
             self.par["fg"] = [cp.Parameter(3) for _ in self.gravities]
             self.squeeze, self.s, self.frag = self._build(self.par)
+            self.limit, self.s_limit = self._build_limit(self.par)
+
+    def _equilibria(self, par, push):
+        """One force distribution per wrench at the squeeze ``push``: the constraints and each
+        contact's normal force over its limit."""
+        cons, normals = [], []
+        for fg in par["fg"]:
+            f = [cp.Variable(3), cp.Variable(3)]
+            tau = cp.Variable(2)
+            cons += [
+                f[0] + f[1] + fg == 0,
+                par["R"][0] @ f[0] + par["R"][1] @ f[1] + tau[0] * par["u"][0] + tau[1] * par["u"][1] == 0,
+                par["axis"] @ f[0] - par["axis"] @ f[1] == 2 * push,
+            ]
+            for i in range(2):
+                cons += [
+                    cp.norm(par["T"][i] @ f[i]) <= par["mu_u"][i] @ f[i],
+                    cp.abs(tau[i]) <= par["gam_u"][i] @ f[i],
+                ]
+                normals.append(par["frag"][i] @ f[i])
+        return cons, normals
 
     def _build(self, par):
-        def body(push):
-            cons, normals = [], []
-            for fg in par["fg"]:
-                f = [cp.Variable(3), cp.Variable(3)]
-                tau = cp.Variable(2)
-                cons += [
-                    f[0] + f[1] + fg == 0,
-                    par["R"][0] @ f[0] + par["R"][1] @ f[1] + tau[0] * par["u"][0] + tau[1] * par["u"][1] == 0,
-                    par["axis"] @ f[0] - par["axis"] @ f[1] == 2 * push,
-                ]
-                for i in range(2):
-                    cons += [
-                        cp.norm(par["T"][i] @ f[i]) <= par["mu_u"][i] @ f[i],
-                        cp.abs(tau[i]) <= par["gam_u"][i] @ f[i],
-                    ]
-                    normals.append(par["frag"][i] @ f[i])
-            return cons, normals
-
         s = cp.Variable()
-        cons, _ = body(s)
+        cons, _ = self._equilibria(par, s)
         squeeze = cp.Problem(cp.Minimize(s), cons + [s >= 0])
         t = cp.Variable()
-        cons, normals = body(self.gripper.grip_force)
+        cons, normals = self._equilibria(par, self.gripper.grip_force)
         return squeeze, s, cp.Problem(cp.Minimize(t), cons + [fn <= t for fn in normals])
+
+    def _build_limit(self, par):
+        """The largest squeeze at which every wrench is held within the parts' limits and the
+        gripper's max_force: ONE squeeze for all K wrenches, maximised (no decomposition, no screens)."""
+        s = cp.Variable()
+        cons, normals = self._equilibria(par, s)
+        return cp.Problem(cp.Maximize(s), cons + [fn <= 1 for fn in normals] + [s <= self.gripper.max_force]), s
 
     def _values(self, prob):
         def skew(v):
@@ -214,13 +225,24 @@ class CvxpyForceCheck:
             "fg": [prob["mass"] * g for g in self.gravities],
         }
 
-    def decide(self, prob: dict) -> tuple[str, float]:
-        """(reason code, s*) of one problem dict (see random_problems); s* NaN when unsolved."""
+    def _set(self, prob: dict) -> dict:
         vals = self._values(prob)
         if self.compiled:
             for k, v in vals.items():
                 for p, x in zip(self.par[k], v) if isinstance(v, list) else [(self.par[k], v)]:
                     p.value = x
+        return vals
+
+    def squeeze_limit(self, prob: dict) -> float:
+        """min(s_max, max_force) of one problem dict (compiled only); NaN unless solved."""
+        self._set(prob)
+        self.limit.solve(solver=cp.CLARABEL)
+        return float(self.s_limit.value) if self.limit.status == "optimal" else np.nan
+
+    def decide(self, prob: dict) -> tuple[str, float]:
+        """(reason code, s*) of one problem dict (see random_problems); s* NaN when unsolved."""
+        vals = self._set(prob)
+        if self.compiled:
             squeeze, s, frag = self.squeeze, self.s, self.frag
         else:
             par = {k: [cp.Constant(x) for x in v] if isinstance(v, list) else cp.Constant(v) for k, v in vals.items()}

@@ -35,6 +35,7 @@ def trials(top1: str, method: str) -> pa.Table:
                 "reason": "x",
                 "max_force_per_part": [1.0],
                 "lift_height": 0.1,
+                "grip_force": 20.0,
                 "duration_s": 0.01,
             }
             for i, c in zip(TEST, top1)

@@ -167,7 +167,8 @@ def test_high_friction_box_through_centre_is_held_and_lifted(tmp_path, cube):
     assert result["success"] and result["reason"] == "success"
     assert result["lift_height"] == pytest.approx(0.1, abs=0.005)
     assert result["max_force_per_part"][0] == pytest.approx(Gripper().grip_force, rel=0.05)
-    assert set(result) == {"success", "reason", "max_force_per_part", "lift_height", "duration_s"}
+    assert set(result) == {"success", "reason", "max_force_per_part", "lift_height", "grip_force", "duration_s"}
+    assert result["grip_force"] == Gripper().grip_force
 
 
 def test_slippery_box_slips(tmp_path, cube):
@@ -239,6 +240,31 @@ def test_stop_after_success_checks_only_the_approach_of_the_pairs_after_the_firs
     assert [r["reason"] for r in stopped[2:]] == ["after_success", "collision_on_approach", "after_success"]
     assert not any(r["success"] for r in stopped[2:]) and "after_success" in TRIAL_REASONS
     assert all(r["lift_height"] == 0.0 and r["max_force_per_part"] == [0.0, 0.0] for r in stopped[2:])
+
+
+def test_each_pair_closes_at_the_force_its_method_sets(tmp_path, cube):
+    """A 0.25 kg cube at mu 0.1 needs F >= m g / (2 mu) = 12.3 N, and a 30 N part breaks above 30 N:
+    per pair, 8 N slips, 20 N holds, 45 N breaks it; 500 N is tried at the hand's 70 N (broke,
+    recorded as 70); the gripper's own force for every pair gives the same trials as that force
+    set per pair."""
+    inst = instance_for(cube, 2000, 0.1, 30.0)
+    pairs = np.concatenate([pair(0.025)] * 4)
+    results = simulate_pairs(cube, inst, pairs, Gripper(), {}, tmp_path, forces=[8.0, 20.0, 45.0, 500.0])
+    assert [r["reason"] for r in results] == ["slipped", "success", "broke", "broke"]
+    assert [r["grip_force"] for r in results] == [8.0, 20.0, 45.0, 70.0]
+    assert results[1]["max_force_per_part"][0] == pytest.approx(20.0, rel=0.05)
+    default = simulate_pairs(cube, inst, pairs[:2], Gripper(), {}, tmp_path)
+    same = simulate_pairs(cube, inst, pairs[:2], Gripper(), {}, tmp_path, forces=[20.0, 20.0])
+    for a, b in zip(default, same):
+        a.pop("duration_s"), b.pop("duration_s")
+        assert a == b
+
+
+@pytest.mark.parametrize("forces", [[20.0], [20.0, np.nan], [20.0, 0.0], [20.0, -5.0]])
+def test_a_force_per_pair_must_be_finite_and_positive(tmp_path, cube, forces):
+    inst = instance_for(cube, 1000, 0.8, np.inf)
+    with pytest.raises(ValueError, match="obj:0: need one finite, positive grip force per pair"):
+        simulate_pairs(cube, inst, np.concatenate([pair(0.025)] * 2), Gripper(), {}, tmp_path, forces=forces)
 
 
 # --- the outcome rules at their boundaries, each from both sides --------------------------------------

@@ -186,6 +186,7 @@ def _trials(outcomes: dict[str, list[int]]) -> pa.Table:
                 "reason": "success" if r in wins else "slipped",
                 "max_force_per_part": [1.0],
                 "lift_height": 0.1,
+                "grip_force": 20.0,
                 "duration_s": 0.01,
             }
             for i, wins in outcomes.items()

@@ -69,6 +69,12 @@ def validate(config: dict, schema_dir: Path = SCHEMA_DIR) -> dict:
     if errors:
         lines = [f"{_key_path(e)}: {e.message}" for e in errors]
         raise ConfigError("invalid config:\n  " + "\n  ".join(lines))
+    grip = config.get("gripper", {})
+    if grip.get("grip_force", 0.0) > grip.get("max_force", float("inf")):  # beyond what one schema can say
+        raise ConfigError(
+            f"invalid config:\n  key 'gripper.grip_force': {grip['grip_force']} exceeds gripper.max_force "
+            f"{grip['max_force']} (N, the largest squeeze the gripper can apply)"
+        )
     return config
 
 

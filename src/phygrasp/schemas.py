@@ -134,12 +134,17 @@ def _pair_fields(prefix: str) -> list[pa.Field]:
 
 GRASPS = _schema(
     "grasps",
-    1,
+    2,
     [
         pa.field("instance_id", pa.string(), nullable=False),
         pa.field("object_id", pa.string(), nullable=False),
         *_pair_fields("pos"),
         pa.field("pos_margin", pa.list_(pa.float32()), nullable=False),  # grip force / least squeeze s* (>= 1)
+        # N, the admissible squeeze interval (docs/force-model.md §5.1): s_min = s*, the least squeeze holding
+        # every wrench; its end min(s_max, gripper.max_force), s_max the largest squeeze at which every wrench is
+        # held within the parts' limits (NaN where the end is not to be trusted)
+        pa.field("pos_squeeze_min", pa.list_(pa.float32()), nullable=False),
+        pa.field("pos_squeeze_max", pa.list_(pa.float32()), nullable=False),
         *_pair_fields("neg"),
         pa.field("neg_reason", pa.list_(pa.string()), nullable=False),  # a GRASP_REASONS code per negative
         # per cloud point (n_points,), in [0, 1]: normalised sum of Gaussians at all positive contacts
@@ -244,7 +249,7 @@ TRIAL_REASONS = (
 )
 SIM_TRIALS = _schema(
     "sim_trials",
-    1,
+    2,
     [
         pa.field("instance_id", pa.string(), nullable=False),
         pa.field("method", pa.string(), nullable=False),  # analytical | physics_blind | contact_graspnet | phygrasp...
@@ -253,6 +258,7 @@ SIM_TRIALS = _schema(
         pa.field("reason", pa.string(), nullable=False),
         pa.field("max_force_per_part", pa.list_(pa.float64()), nullable=False),  # N, peak pad push per part
         pa.field("lift_height", pa.float64(), nullable=False),  # m the object rose during lift + hold
+        pa.field("grip_force", pa.float64(), nullable=False),  # N, the squeeze the trial closed with
         pa.field("duration_s", pa.float64(), nullable=False),  # wall-clock seconds of the trial
     ],
 )
@@ -313,6 +319,13 @@ RANKED_PAIRS = _schema(
         pa.field("n2", vec3, nullable=False),  # outward unit surface normal at p2
         pa.field("score", pa.float64(), nullable=False),  # the method's own score (see evaluation.methods)
     ],
+)
+
+# a method that sets its own grip force: its ranked pairs and the squeeze each is to close with
+FORCED_PAIRS = _schema(
+    "forced_pairs",
+    1,
+    [*RANKED_PAIRS, pa.field("grip_force", pa.float64(), nullable=False)],  # N
 )
 
 # --- VGN baseline: one TSDF volume per object (phygrasp.baselines.vgn.tsdf) ---------------------------------

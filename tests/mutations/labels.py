@@ -8,6 +8,7 @@ FORCES = "tests/test_grasps_forces.py"
 GEOMETRY = "tests/test_grasps_geometry.py"
 GRIP = f"{FORCES}::test_grip_force_decides_at_the_least_squeeze_from_both_sides"
 FRAGILITY = f"{FORCES}::test_fragility_decides_at_each_contacts_normal_force_from_both_sides"
+LIMIT = "tests/test_grasps_squeeze_limit.py"
 
 MUTATIONS: list[Mutation] = [
     Mutation(  # the screen then proves grip_force_exceeded for a grip 2 % above s*
@@ -44,6 +45,34 @@ MUTATIONS: list[Mutation] = [
         "A[:, row, 0], A[:, row, fn] = -1.0, inv_fmax[:, i]",
         "A[:, row, 0], A[:, row, fn] = -1.0, inv_fmax[:, 0]",
         (f"{FRAGILITY}[False-1]",),
+    ),
+    Mutation(  # s_max ignores contact 2's limit
+        "labels.squeeze_limit_ignores_contact2_limit",
+        "grasps/forces.py",
+        "A[:, row, fn] = inv_fmax[:, i]  # 1 - fn / fmax >= 0",
+        "A[:, row, fn] = inv_fmax[:, i] * (i == 0)  # 1 - fn / fmax >= 0",
+        (f"{LIMIT}::test_closed_form_with_the_normals_on_the_axis[False]",),
+    ),
+    Mutation(  # the limit problem loses its cap row (ill-scaled where a part has no practical limit)
+        "labels.squeeze_limit_without_its_cap_row",
+        "grasps/squeeze_limit.py",
+        "b[:, cap_row] = checker.gripper.max_force",
+        "b[:, cap_row] = 1e9",
+        (f"{LIMIT}::test_the_cap_keeps_every_solve_at_the_hands_scale",),
+    ),
+    Mutation(  # the s_max screen skips wrenches that may hold the minimum
+        "labels.squeeze_limit_screen_5pct_slack",
+        "grasps/squeeze_limit.py",
+        "open_ &= ~(low > s_max[:, None] * (1 + 2 * REL_TOL))",
+        "open_ &= ~(low > s_max[:, None] * 0.95)",
+        (f"{LIMIT}::test_matches_an_independent_joint_cvxpy_formulation_with_and_without_screens",),
+    ),
+    Mutation(  # an s_max 0.1 % below the grip force it was certified at is trusted
+        "labels.squeeze_limit_trusts_an_s_max_below_the_grip_force",
+        "grasps/squeeze_limit.py",
+        "np.maximum(F, s_min) * (1 - 2 * REL_TOL)",
+        "np.maximum(F, s_min) * (1 - 1e-3)",
+        (f"{LIMIT}::test_s_max_is_trusted_down_to_2e_6_below_the_certified_grip_force",),
     ),
     Mutation(  # Nguyen's test at p2 with p1's part friction
         "labels.antipodal_uses_contact1_friction_for_both",

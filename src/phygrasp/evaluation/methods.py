@@ -97,7 +97,9 @@ def evaluate(
     """Simulate the ``top_k`` best-ranked pairs of every instance in ``instances`` (SIM_TRIALS).
     Instances without pairs get no rows (the tables count them as failures). ``stop_after_success``:
     the pairs ranked after an instance's first success get their approach checked only
-    (``simulation.trial``), which leaves every top-k success and the collision share unchanged."""
+    (``simulation.trial``), which leaves every top-k success and the collision share unchanged.
+    ``pairs`` is RANKED_PAIRS (every pair closes at ``gripper.grip_force``) or FORCED_PAIRS (each
+    at its own ``grip_force``, capped at ``gripper.max_force``); each trial records its force."""
     from phygrasp.simulation import simulate_pairs
 
     objs = {r["object_id"]: r for r in objects.to_pylist()}
@@ -114,14 +116,15 @@ def evaluate(
             parts_cache[oid] = load_parts(objects_dir, objs[oid])
         contacts = np.stack([vecs(mine.column("p1")), vecs(mine.column("p2"))], 1)
         normals = np.stack([vecs(mine.column("n1")), vecs(mine.column("n2"))], 1)
+        forces = mine.column("grip_force").to_numpy() if "grip_force" in mine.column_names else None
         results = simulate_pairs(
-            parts_cache[oid], inst, contacts, gripper, sim_cfg, Path(cache_dir), normals, stop_after_success
+            parts_cache[oid], inst, contacts, gripper, sim_cfg, Path(cache_dir), normals, stop_after_success, forces
         )
         for rank, res in zip(mine.column("rank").to_pylist(), results):
             out["instance_id"].append(inst["instance_id"])
             out["method"].append(method)
             out["rank"].append(rank)
-            for k in ("success", "reason", "max_force_per_part", "lift_height", "duration_s"):
+            for k in ("success", "reason", "max_force_per_part", "lift_height", "grip_force", "duration_s"):
                 out[k].append(res[k])
     return pa.Table.from_pydict(out, schema=SIM_TRIALS)
 

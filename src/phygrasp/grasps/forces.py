@@ -8,6 +8,8 @@ forces, torsion, in each contact's frame whose normal points INTO the object):
   squeeze problem   min s      s.t.  G x = -w_k,  a·f1 - a·f2 = 2 s,  s >= 0,
                                      ||(fa_i, fb_i)|| <= mu_i fn_i,  |tau_i| <= gamma_i fn_i
   fragility problem min t      s.t.  the same with s fixed to the grip force F, and fn_i / fmax_i <= t
+  limit problem     max s      s.t.  the squeeze problem's rows with fn_i / fmax_i <= 1 and
+                                     s <= F_max, the gripper's max_force (squeeze_limit.py)
 
 For an antipodal pair (the closing axis a inside both friction cones, p2 - p1 along a) the internal
 squeeze e (f1 += a, f2 -= a) is inside both cones and has no wrench, so the squeezes holding w_k
@@ -31,7 +33,8 @@ Everything else is decided by clarabel's STATUS: Solved/AlmostSolved -> a value,
 skip solves whose outcome they prove, and each call's solvers are built from its first candidate,
 so ``screen=False`` (every solve run) gives the same codes and the same bits of s*.
 The exact least squeeze s* (for the margin F / s*) of screened positives is computed on demand
-with ``fill_squeeze``, for the pairs that are kept.
+with ``fill_squeeze``, for the pairs that are kept, and the largest admissible squeeze s_max with
+``squeeze_limit.fill_squeeze_limit`` (docs/force-model.md §5.1).
 """
 
 from __future__ import annotations
@@ -89,22 +92,31 @@ def grasp_maps(p1, n1, p2, n2, com, axis):
 
 
 def _assemble(kind: str, G, axial, mu, gamma, inv_fmax):
-    """Dense constraint matrices (M, m, 9) of one wrench's ``squeeze`` or ``fragility`` problem
-    (variables [s or t, x]) and its cones, in clarabel's form A x + slack = b, slack in cones."""
+    """Dense constraint matrices (M, m, 9) of one wrench's ``squeeze``, ``fragility`` or ``limit``
+    problem (variables [s or t, x]) and its cones, in clarabel's form A x + slack = b, slack in
+    cones. ``limit`` has the fragility rows with the squeeze s free, fn / fmax <= 1 (b = 1) and
+    the gripper's cap s <= max_force (row 7, b = max_force)."""
     M = G.shape[0]
-    nn = 5 if kind == "squeeze" else 6
+    nn = {"squeeze": 5, "fragility": 6, "limit": 7}[kind]
     A = np.zeros((M, 7 + nn + 6, 9))
     A[:, 0:6, 1:9] = G
     A[:, 6, 1:9] = axial
     row = 7
-    if kind == "squeeze":
+    if kind != "fragility":
         A[:, 6, 0] = -2.0  # a·f1 - a·f2 - 2 s = 0
+    if kind == "squeeze":
         A[:, row, 0] = -1.0  # s >= 0
+        row += 1
+    elif kind == "limit":
+        A[:, row, 0] = 1.0  # max_force - s >= 0
         row += 1
     for i in range(2):
         fn = 1 + 4 * i
         if kind == "fragility":
             A[:, row, 0], A[:, row, fn] = -1.0, inv_fmax[:, i]  # t - fn / fmax >= 0
+            row += 1
+        elif kind == "limit":
+            A[:, row, fn] = inv_fmax[:, i]  # 1 - fn / fmax >= 0 (b = 1)
             row += 1
         for sgn in (1.0, -1.0):  # gamma fn -+ tau >= 0
             A[:, row, fn], A[:, row, fn + 3] = -gamma[:, i], sgn
@@ -246,12 +258,14 @@ def feasible_at(x, e, s, mu, gamma) -> np.ndarray:
 
 @dataclass
 class _Problem:
-    """One reusable clarabel solver with a fixed CSC pattern (rows, cols in CSC order)."""
+    """One reusable clarabel solver with a fixed CSC pattern (rows, cols in CSC order) whose
+    objective is ``sense`` times the first variable (+1: minimise it, -1: maximise it)."""
 
     rows: np.ndarray
     cols: np.ndarray
     shape: tuple
     cones: list
+    sense: float = 1.0
     solver: object = None
     rebuilt: int = 0
 
@@ -259,7 +273,7 @@ class _Problem:
         """A fresh solver from constraint data ``values`` (in pattern order) and ``b``."""
         n = self.shape[1]
         q = np.zeros(n)
-        q[0] = 1.0
+        q[0] = self.sense
         indptr = np.r_[0, np.cumsum(np.bincount(self.cols, minlength=n))]
         A = sp.csc_matrix((values, self.rows, indptr), shape=self.shape)
         self.solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, A, b, self.cones, settings)
@@ -284,6 +298,8 @@ class ForceResult:
     code: np.ndarray
     squeeze: np.ndarray
     utilisation: np.ndarray
+    # min(s_max, max_force) (N); NaN until squeeze_limit.fill_squeeze_limit, and where it is not trusted
+    squeeze_limit: np.ndarray | None = None
     solve_time: float = 0.0
     n_solves: int = 0
     n_screened: int = 0
@@ -311,7 +327,7 @@ class ForceChecker:
         self.settings.presolve_enable = False  # keeps every row, so data updates stay allowed
         self.settings.max_iter = int(max_iter)
         self.settings.time_limit = float(time_limit_s)
-        self.problems = {kind: self._pattern(kind) for kind in ("squeeze", "fragility")}
+        self.problems = {kind: self._pattern(kind) for kind in ("squeeze", "fragility", "limit")}
 
     def _pattern(self, kind: str) -> _Problem:
         """The sparsity pattern of a problem: every entry any candidate can make nonzero (the grasp
@@ -319,7 +335,7 @@ class ForceChecker:
         one = np.ones((1, 2))
         A, cones = _assemble(kind, np.ones((1, 6, 8)), np.ones((1, 8)), one, one, one)
         cols, rows = np.nonzero(A[0].T != 0)  # column-major = CSC order
-        return _Problem(rows=rows, cols=cols, shape=A.shape[1:], cones=cones)
+        return _Problem(rows=rows, cols=cols, shape=A.shape[1:], cones=cones, sense=-1.0 if kind == "limit" else 1.0)
 
     def _solve(self, kind, values, b, res):
         """One solve; returns (0 solved / 1 infeasible / 2 failure, objective, x)."""
@@ -347,6 +363,7 @@ class ForceChecker:
             code=np.full(M, CODE["solver_failure"], dtype=np.int16),
             squeeze=np.full(M, np.nan),
             utilisation=np.full(M, np.nan),
+            squeeze_limit=np.full(M, np.nan),
         )
         F, K = self.gripper.grip_force, self.K
         p1, n1, p2, n2, axis = (np.asarray(a, dtype=np.float64) for a in (p1, n1, p2, n2, axis))
@@ -389,8 +406,18 @@ class ForceChecker:
             U=U,
             e=e,
             fmax=fmax,
+            # for squeeze_limit.fill_squeeze_limit, which assembles its problem only when asked
+            G=G,
+            axial=axial,
+            mu=mu,
+            gamma=gamma,
+            axis=axis[idx],
+            forces=forces,
+            xp=xp,
+            xp_ok=xp_ok,
         )
         res._data = data
+        self.problems["limit"].solver = None  # built from this call's first candidate on first use
         for prob, values, b in ((sq, data["sq"], b_sq), (fr, data["fr"], b_fr)):
             # clarabel keeps the equilibration of the data a solver was built with across updates:
             # building each call's solvers from its first candidate makes every solve's bits

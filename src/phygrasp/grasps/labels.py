@@ -16,7 +16,10 @@ Instances with fewer than ``min_positives`` feasible candidates are rejected (to
 also when no candidate passes the geometric screens); ``label_error`` is left for crashes, i.e.
 bugs, and ``label_error_warning`` names them.
 The exact least squeeze (for the margin) is solved only for the kept positives; a positive whose
-margin solve fails becomes solver_failure and is replaced from the remaining feasible ones.
+margin solve fails becomes solver_failure and is replaced from the remaining feasible ones. Each
+kept positive of a labelled instance then gets its admissible squeeze interval [s_min, min(s_max,
+max_force)] (docs/force-model.md §5.1); an upper end that is not to be trusted is NaN and changes
+nothing else.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from phygrasp.grasps.affordance import affordance_map
 from phygrasp.grasps.candidates import CODE, PENDING, sample_candidates
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities
 from phygrasp.grasps.geometry import PartUnion
+from phygrasp.grasps.squeeze_limit import fill_squeeze_limit
 from phygrasp.gripper import Gripper
 from phygrasp.objects import load_parts
 from phygrasp.rng import rng_for
@@ -169,6 +173,7 @@ def label_instances(
         "solver_statuses": dict(statuses),
         "solves_per_s": float(stats["n_solves"] / stats["solve_time_s"]) if stats["solve_time_s"] > 0 else 0.0,
         "mean_positives_kept": float(np.mean([len(r["pos_margin"]) for r in rows])) if rows else 0.0,
+        "n_untrusted_squeeze_max": int(sum(np.isnan(r["pos_squeeze_max"]).sum() for r in rows)),
     }
     for r in rows:
         for k in ("_counts", "_n_solves", "_solve_time", "_statuses"):
@@ -251,25 +256,24 @@ def label_instance(
         if not checker.fill_squeeze(res, pos).size:
             break
         pos = pos[res.code[pos] == CODE["feasible"]]
-    pos = pend[np.sort(pos)]
+    pos = np.sort(pos)
     cand.code[pend] = res.code
-    squeeze = np.full(len(cand.code), np.nan)
-    squeeze[pend] = res.squeeze
 
     counts = np.bincount(cand.code, minlength=len(GRASP_REASONS))
-    private = {
-        "_counts": dict(zip(GRASP_REASONS, counts.tolist())),
-        "_n_solves": res.n_solves,
-        "_solve_time": res.solve_time,
-        "_statuses": res.statuses,
-    }
     pos_all = np.flatnonzero(cand.code == CODE["feasible"])
     if len(pos_all) < int(params["min_positives"]):
         detail = (
             f"{len(pos_all)} feasible of {len(cand.code)} candidates (need {params['min_positives']}); "
             + ", ".join(f"{r}={c}" for r, c in zip(GRASP_REASONS, counts) if c)
         )
-        return None, {"reason": "too_few_positives", "detail": detail, **private}
+        return None, {"reason": "too_few_positives", "detail": detail, **_private(counts, res)}
+    # the kept positives' interval ends (NaN where not trusted: the label stays, docs/force-model.md §5.1)
+    fill_squeeze_limit(checker, res, pos)
+    squeeze = np.full(len(cand.code), np.nan)
+    squeeze[pend] = res.squeeze
+    limit = np.full(len(cand.code), np.nan)
+    limit[pend] = res.squeeze_limit
+    pos = pend[pos]
 
     neg = negative_subset(rng, cand.code, params["negative_mix"], n_keep)
 
@@ -282,6 +286,8 @@ def label_instance(
         "object_id": inst["object_id"],
         **_pairs("pos", cand, pos, tree),
         "pos_margin": (gripper.grip_force / squeeze[pos]).astype(np.float32),
+        "pos_squeeze_min": squeeze[pos].astype(np.float32),
+        "pos_squeeze_max": limit[pos].astype(np.float32),
         **_pairs("neg", cand, neg, tree),
         "neg_reason": [GRASP_REASONS[c] for c in cand.code[neg]],
         "affordance": affordance_map(xyz.astype(np.float64), contacts, sigma),
@@ -291,9 +297,19 @@ def label_instance(
         "n_solves": res.n_solves,
         "solve_time_s": res.solve_time,
         "label_time_s": time.perf_counter() - t0,
-        **private,
+        **_private(counts, res),
     }
     return row, None
+
+
+def _private(counts: np.ndarray, res) -> dict:
+    """The private keys of a row or reject (label_instances sums them into the summary)."""
+    return {
+        "_counts": dict(zip(GRASP_REASONS, counts.tolist())),
+        "_n_solves": res.n_solves,
+        "_solve_time": res.solve_time,
+        "_statuses": res.statuses,
+    }
 
 
 def negative_subset(rng: np.random.Generator, code: np.ndarray, mix: dict[str, float], n_keep: int) -> np.ndarray:

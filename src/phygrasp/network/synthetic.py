@@ -197,6 +197,9 @@ def _grasps_table(rows: dict, clouds: list, objs: list[str]) -> pa.Table:
         )
     n = len(rows["iid"])
     cols["pos_margin"] = pa.array([[2.0] * len(p) for p in rows["pos"]], pa.list_(pa.float32()))
+    # the default 20 N grip: s_min = 20 / margin; s_max a part limit above it
+    cols["pos_squeeze_min"] = pa.array([[10.0] * len(p) for p in rows["pos"]], pa.list_(pa.float32()))
+    cols["pos_squeeze_max"] = pa.array([[40.0] * len(p) for p in rows["pos"]], pa.list_(pa.float32()))
     cols["neg_reason"] = pa.array([["not_antipodal"] * len(p) for p in rows["neg"]], pa.list_(pa.string()))
     cols["affordance"] = _list_column(np.stack(rows["aff"]).astype(np.float32), pa.float32())
     counts = [

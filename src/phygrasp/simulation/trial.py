@@ -7,7 +7,8 @@ never depends on the trials before it):
    (``too_narrow``) without simulating.
 2. Build the object (world frame = object frame) and the gripper with its pads ``clearance``
    outside the contacts along the pair axis (touching exactly at them when normals are given). Pads overlapping the object here -> ``collision_on_approach``.
-3. Close (``close_time``) with gravity off: the object floats in place, as if on a support that is
+3. Close (``close_time``) with gravity off at the pair's grip force (the gripper's, or the one a
+   method sets for the pair, ``forces``): the object floats in place, as if on a support that is
    taken away once the squeeze is established; there is no table at any time.
 4. Gravity on; settle (``settle_time``); lift the palm ``lift_height`` along a smooth cosine profile
    (``lift_time``); hold (``hold_time``); optionally shake vertically (``shake_*``).
@@ -30,6 +31,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -90,12 +92,19 @@ def run_trial(
     approach_only: bool = False,
 ) -> dict:
     """Simulate one grasp of the object at contacts ``p1``, ``p2`` (object frame; outward normals
-    ``n1``, ``n2`` if known, see ``gripper_sim.pad_centres``); one result row. ``approach_only``:
-    stop after the approach check (``after_success`` where the pads are clear)."""
+    ``n1``, ``n2`` if known, see ``gripper_sim.pad_centres``) with ``gripper``'s grip force; one
+    result row. ``approach_only``: stop after the approach check (``after_success`` where the pads
+    are clear)."""
     start = time.perf_counter()
     n_parts = len(hull_files)
     peak = [0.0] * n_parts
-    result = {"success": False, "reason": "sim_error", "max_force_per_part": peak, "lift_height": 0.0}
+    result = {
+        "success": False,
+        "reason": "sim_error",
+        "max_force_per_part": peak,
+        "lift_height": 0.0,
+        "grip_force": gripper.grip_force,
+    }
     width = float(np.linalg.norm(p2 - p1))
     if width > gripper.max_width or width < gripper.min_width:
         result["reason"] = "too_wide" if width > gripper.max_width else "too_narrow"
@@ -192,10 +201,15 @@ def simulate_pairs(
     cache_dir: Path,
     normals: np.ndarray | None = None,
     stop_after_success: bool = False,
+    forces: np.ndarray | None = None,
 ) -> list[dict]:
     """Simulate every contact pair ``pairs`` (n, 2, 3) on one instance; one result dict per pair.
     ``stop_after_success``: the pairs after the first success only get their approach checked
     (``collision_on_approach`` or ``after_success``; the module docstring says why).
+
+    ``forces`` (n,), N: the squeeze each pair is tried with (a method that sets its own force);
+    None tries every pair at ``gripper.grip_force``. A force above ``gripper.max_force`` is tried
+    at max_force (the hand squeezes no harder); one that is not finite and positive is refused.
 
     ``normals`` (n, 2, 3), the outward surface normals at the contacts, when known (analytical
     labels have them): the pads then first touch exactly at the contacts; without them the pads
@@ -203,19 +217,31 @@ def simulate_pairs(
 
     Each dict: success (bool), reason (one of ``TRIAL_REASONS``), max_force_per_part (N, per part, peak
     summed pad normal force), lift_height (m the object rose from the start of the lift to the end),
-    duration_s (wall-clock seconds of the trial).
+    grip_force (N, the squeeze it closed with), duration_s (wall-clock seconds of the trial).
     """
     opts = options(cfg)
     hull_files = convex_parts(parts, instance["object_id"], cache_dir, cfg)
     inertials = part_inertials(parts, instance)
     pairs = np.asarray(pairs, float).reshape(-1, 2, 3)
     normals = [(None, None)] * len(pairs) if normals is None else np.asarray(normals, float).reshape(-1, 2, 3)
+    grippers = [gripper] * len(pairs) if forces is None else _grippers(gripper, forces, len(pairs), instance)
     client = pb.connect(pb.DIRECT)
     results: list[dict] = []
     try:
-        for p, n in zip(pairs, normals):
+        for p, n, g in zip(pairs, normals, grippers):
             held = stop_after_success and any(r["success"] for r in results)
-            results.append(run_trial(client, hull_files, inertials, instance, p[0], p[1], gripper, opts, *n, held))
+            results.append(run_trial(client, hull_files, inertials, instance, p[0], p[1], g, opts, *n, held))
         return results
     finally:
         pb.disconnect(physicsClientId=client)
+
+
+def _grippers(gripper: Gripper, forces, n: int, instance: Mapping) -> list[Gripper]:
+    """``gripper`` at each of the pairs' ``forces`` (n,), capped at its max_force."""
+    forces = np.asarray(forces, float).reshape(-1)
+    if len(forces) != n or not (np.isfinite(forces) & (forces > 0)).all():
+        raise ValueError(
+            f"instance {instance.get('instance_id')}: need one finite, positive grip force per pair "
+            f"({n} pairs), got {forces.tolist()}"
+        )
+    return [replace(gripper, grip_force=float(min(f, gripper.max_force))) for f in forces]
