@@ -60,6 +60,27 @@ MUTATIONS: list[Mutation] = [
         "b[:, cap_row] = 1e9",
         (f"{LIMIT}::test_the_cap_keeps_every_solve_at_the_hands_scale",),
     ),
+    Mutation(  # a candidate whose squeeze interval is empty counts as admissible
+        "labels.force_aware_admits_an_empty_interval",
+        "grasps/force_aware.py",
+        "held |= end >= s_min * (1 - 2 * REL_TOL)",
+        "held |= end >= 0",
+        ("tests/test_grasps_force_aware.py::test_admissible_is_where_some_fixed_force_check_passes",),
+    ),
+    Mutation(  # the explicit-line screen admits squeezes beyond the hand's max_force
+        "labels.force_aware_screen_ignores_the_max_force",
+        "grasps/force_aware.py",
+        'held = d["U"][J].max(1) <= np.minimum(d["lim_lo"][J].min(1), cap) * (1 - 2 * REL_TOL)',
+        'held = d["U"][J].max(1) <= d["lim_lo"][J].min(1) * (1 - 2 * REL_TOL)',
+        ("tests/test_grasps_force_aware.py::test_admissible_is_where_some_fixed_force_check_passes",),
+    ),
+    Mutation(  # the least-squeeze screen gives up at the grip force instead of the hand's max_force
+        "labels.force_aware_screens_at_the_grip_force",
+        "grasps/force_aware.py",
+        'if checker.screen and d["L"][j].max() > cap * (1 + 2 * REL_TOL):',
+        'if checker.screen and d["L"][j].max() > checker.gripper.grip_force:',
+        ("tests/test_grasps_force_aware.py::test_admissible_is_where_some_fixed_force_check_passes",),
+    ),
     Mutation(  # the s_max screen skips wrenches that may hold the minimum
         "labels.squeeze_limit_screen_5pct_slack",
         "grasps/squeeze_limit.py",

@@ -30,6 +30,7 @@ rule label_grasps:
     output:
         grasps="results/grasps/shard-{shard}.parquet",
         rejects="results/grasps/rejects-{shard}.parquet",
+        force="results/grasps/force/shard-{shard}.parquet",  # positives at some force up to gripper.max_force
     log:
         "results/logs/grasps/label_grasps-{shard}.log",
     benchmark:

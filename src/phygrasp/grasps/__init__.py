@@ -5,6 +5,7 @@ force), and affordance maps. The model is written down in docs/force-model.md.
     sample_clouds(objects_table, objects_dir, n_points, seed)                -> CLOUDS
     label_instances(instances, objects_table, objects_dir, clouds, gripper, params, seed, progress)
                                                                              -> (GRASPS, REJECTS, summary)
+    label_instances_force_aware(...the same...)                              -> (GRASPS, REJECTS, FORCE_GRASPS, summary)
     render_affordance_maps(grasps, clouds, out_dir, ...)                     -> PNG paths
 """
 
@@ -16,6 +17,7 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "render_affordance_maps": "figures",
         "DEFAULT_PARAMS": "labels",
         "label_instances": "labels",
+        "label_instances_force_aware": "labels",
         "sample_clouds": "labels",
     },
 )

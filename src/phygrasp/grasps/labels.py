@@ -3,6 +3,7 @@
     sample_clouds(objects_table, objects_dir, n_points, seed)            -> CLOUDS table
     label_instances(instances, objects_table, objects_dir, clouds, gripper, params, seed)
                                                                          -> (GRASPS, REJECTS, summary)
+    label_instances_force_aware(...the same...)                         -> (GRASPS, REJECTS, FORCE_GRASPS, summary)
     label_error_warning(rejects)                                         -> warning text or None
 
 Per instance: ``n_samples`` candidates (candidates.py), force check of the geometrically valid
@@ -36,16 +37,18 @@ from scipy.spatial import cKDTree
 from phygrasp.config import defaults, stage_params
 from phygrasp.grasps.affordance import affordance_map
 from phygrasp.grasps.candidates import CODE, PENDING, sample_candidates
+from phygrasp.grasps.force_aware import admissible, fill_intervals
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities
 from phygrasp.grasps.geometry import PartUnion
 from phygrasp.grasps.squeeze_limit import fill_squeeze_limit
 from phygrasp.gripper import Gripper
 from phygrasp.objects import load_parts
 from phygrasp.rng import rng_for
-from phygrasp.schemas import CLOUDS, GRASP_REASONS, GRASPS, REJECTS
+from phygrasp.schemas import CLOUDS, FORCE_GRASPS, GRASP_REASONS, GRASPS, REJECTS
 
 log = logging.getLogger(__name__)
 STAGE = "grasps"
+FORCE_STAGE = "force_grasps"  # the force-aware subset's random stream
 
 # the labeller's params as the workflow passes them (config.stage_params: the grasps section's
 # labelling keys and gravity; the schema documents each key)
@@ -106,6 +109,32 @@ def label_instances(
     """Analytical grasp labels for every instance (GRASPS), rejected instances (REJECTS) and a
     summary dict. Each object's meshes are loaded once for all its instances; any failure of one
     object or instance becomes a reject row. ``progress(done, total)`` is called per instance."""
+    grasps, rejects, _, summary = _label_all(
+        instances, objects_table, objects_dir, clouds, gripper, params, seed, progress, force_aware=False
+    )
+    return grasps, rejects, summary
+
+
+def label_instances_force_aware(
+    instances: pa.Table,
+    objects_table: pa.Table,
+    objects_dir: Path,
+    clouds: pa.Table,
+    gripper: Gripper,
+    params: dict,
+    seed: int,
+    progress=None,
+) -> tuple[pa.Table, pa.Table, pa.Table, dict]:
+    """``label_instances`` and, from the same candidates and force check, the force-aware labels
+    (FORCE_GRASPS, docs/force-model.md §5.2): every instance with at least ``min_positives``
+    candidates that hold at some squeeze up to ``gripper.max_force``, its counts, and a random
+    subset of up to ``max_pairs`` of those positives with their squeeze intervals. The GRASPS and
+    REJECTS tables are ``label_instances``'s bit for bit but for the solve counts and times, which
+    include the force-aware solves (the subset draws from a random stream of its own)."""
+    return _label_all(instances, objects_table, objects_dir, clouds, gripper, params, seed, progress, force_aware=True)
+
+
+def _label_all(instances, objects_table, objects_dir, clouds, gripper, params, seed, progress, *, force_aware):
     p = {**DEFAULT_PARAMS, **(params or {})}
     unknown = set(p) - set(DEFAULT_PARAMS)
     if unknown:
@@ -123,7 +152,7 @@ def label_instances(
     for inst in instances.to_pylist():
         by_object.setdefault(inst["object_id"], []).append(inst)
 
-    rows, rejects, totals = [], [], Counter()
+    rows, rejects, force_rows, totals = [], [], [], Counter()
     stats, statuses = Counter(), Counter()
     total, done = instances.num_rows, 0
     t_start = time.perf_counter()
@@ -144,8 +173,10 @@ def label_instances(
                 elif oid not in cloud_of:
                     rejects.append(_reject(iid, "no_cloud", f"object {oid} has no point cloud"))
                 else:
-                    row, reject = label_instance(union, cloud_of[oid], inst, gripper, checker, p, seed)
+                    row, reject = label_instance(union, cloud_of[oid], inst, gripper, checker, p, seed, force_aware)
                     info = row if reject is None else reject
+                    if (force := info.pop("_force", None)) is not None:
+                        force_rows.append(force)
                     totals.update(info["_counts"])
                     stats["n_solves"] += info["_n_solves"]
                     stats["solve_time_s"] += info["_solve_time"]
@@ -182,7 +213,10 @@ def label_instances(
     warning = label_error_warning(rejects)
     if warning:
         log.warning(warning)
-    return _to_table(rows, GRASPS), rejects, summary
+    if force_aware:
+        summary["n_force_labelled"] = len(force_rows)
+        summary["n_force_only"] = sum(r["n_at_grip"] < p["min_positives"] for r in force_rows)
+    return _to_table(rows, GRASPS), rejects, _to_table(force_rows, FORCE_GRASPS), summary
 
 
 def label_error_warning(rejects: pa.Table, n_examples: int = 3) -> str | None:
@@ -201,10 +235,18 @@ def label_error_warning(rejects: pa.Table, n_examples: int = 3) -> str | None:
 
 
 def label_instance(
-    union: PartUnion, cloud, inst: dict, gripper: Gripper, checker: ForceChecker, params: dict, seed: int
+    union: PartUnion,
+    cloud,
+    inst: dict,
+    gripper: Gripper,
+    checker: ForceChecker,
+    params: dict,
+    seed: int,
+    force_aware: bool = False,
 ):
     """Label one instance. Returns (GRASPS row dict, None) or (None, reject dict); both carry the
-    private keys ``_counts`` (reason -> count), ``_n_solves``, ``_solve_time`` and ``_statuses``."""
+    private keys ``_counts`` (reason -> count), ``_n_solves``, ``_solve_time`` and ``_statuses``,
+    and with ``force_aware`` ``_force``: its FORCE_GRASPS row dict, or None."""
     t0 = time.perf_counter()
     iid = inst["instance_id"]
     friction = np.asarray(inst["part_friction"], dtype=np.float64)
@@ -261,14 +303,19 @@ def label_instance(
 
     counts = np.bincount(cand.code, minlength=len(GRASP_REASONS))
     pos_all = np.flatnonzero(cand.code == CODE["feasible"])
-    if len(pos_all) < int(params["min_positives"]):
+    labelled = len(pos_all) >= int(params["min_positives"])
+    if labelled:  # the kept positives' interval ends (NaN where not trusted: the label stays, §5.1)
+        fill_squeeze_limit(checker, res, pos)
+    xyz, _, _ = cloud
+    tree = cKDTree(xyz)
+    # after the fixed-force solves (so their bits are untouched; it reuses them), from a stream of its own
+    force = _force_row(inst, cand, pend, checker, res, tree, params, seed) if force_aware else None
+    if not labelled:
         detail = (
             f"{len(pos_all)} feasible of {len(cand.code)} candidates (need {params['min_positives']}); "
             + ", ".join(f"{r}={c}" for r, c in zip(GRASP_REASONS, counts) if c)
         )
-        return None, {"reason": "too_few_positives", "detail": detail, **_private(counts, res)}
-    # the kept positives' interval ends (NaN where not trusted: the label stays, docs/force-model.md §5.1)
-    fill_squeeze_limit(checker, res, pos)
+        return None, {"reason": "too_few_positives", "detail": detail, **_private(counts, res), "_force": force}
     squeeze = np.full(len(cand.code), np.nan)
     squeeze[pend] = res.squeeze
     limit = np.full(len(cand.code), np.nan)
@@ -277,8 +324,6 @@ def label_instance(
 
     neg = negative_subset(rng, cand.code, params["negative_mix"], n_keep)
 
-    xyz, _, _ = cloud
-    tree = cKDTree(xyz)
     sigma = float(params["affordance_sigma_rel"]) * union.diagonal
     contacts = np.concatenate([cand.p1[pos_all], cand.p2[pos_all]])
     row = {
@@ -298,8 +343,40 @@ def label_instance(
         "solve_time_s": res.solve_time,
         "label_time_s": time.perf_counter() - t0,
         **_private(counts, res),
+        "_force": force,
     }
     return row, None
+
+
+def _force_row(inst, cand, pend, checker: ForceChecker, res, tree: cKDTree, params: dict, seed: int) -> dict | None:
+    """The FORCE_GRASPS row of one instance (docs/force-model.md §5.2), or None with fewer than
+    ``min_positives`` admissible candidates. ``res`` is the check of the candidates ``pend``."""
+    adm = admissible(checker, res)
+    if len(adm.index) < int(params["min_positives"]):
+        return None
+    rng = rng_for(seed, FORCE_STAGE, inst["instance_id"])
+    n_keep, kept = int(params["max_pairs"]), np.zeros(0, dtype=np.int64)
+    out = np.zeros(len(adm.index), dtype=bool)  # those whose interval is not to be trusted
+    while True:  # a random subset of the admissible ones; replace any whose interval fails
+        pool = np.setdiff1d(np.flatnonzero(~out), kept)
+        kept = np.r_[kept, _subset(rng, pool, n_keep - len(kept))]
+        trusted = fill_intervals(checker, res, adm, kept)
+        if trusted.all():
+            break
+        out[kept[~trusted]] = True
+        kept = kept[trusted]
+    kept = np.sort(kept)
+    return {
+        "instance_id": inst["instance_id"],
+        "object_id": inst["object_id"],
+        **_pairs("pos", cand, pend[adm.index[kept]], tree),
+        "pos_squeeze_min": adm.s_min[kept].astype(np.float32),
+        "pos_squeeze_max": adm.end[kept].astype(np.float32),
+        "n_admissible": len(adm.index),
+        "n_at_grip": int(adm.at_grip.sum()),
+        # admissible although F crushes a part: only a squeeze below F holds it (§5.2)
+        "n_crushed_at_grip": int(np.sum(res.code[adm.index] == CODE["fragility_exceeded"])),
+    }
 
 
 def _private(counts: np.ndarray, res) -> dict:

@@ -45,6 +45,8 @@ import numpy as np
 from phygrasp.grasps.candidates import CODE
 from phygrasp.grasps.forces import REL_TOL, ForceChecker, ForceResult, _assemble, _axis_angles_and_pushes
 
+END_SOLVED, END_NONE, END_FAILED = 0, 1, 2  # interval_ends' outcomes
+
 
 def limit_upper_bounds(e, mu, fmax, axis, forces) -> np.ndarray:
     """Upper bounds H (M, K) on smax_k for external forces ``forces`` (K, 3): contact i pushes at
@@ -131,18 +133,31 @@ def fill_squeeze_limit(checker: ForceChecker, res: ForceResult, which) -> np.nda
     it is checked against). Where a solve returns no solution, or the end lies below the candidate's
     s* or the grip force it was certified at (beyond the 2e-6 slack of the other bounds), the end is
     not to be trusted: it stays NaN and the label is left as it is; returns those indices."""
-    d = res._data
     todo = [c for c in np.asarray(which, dtype=np.int64) if res.code[c] == CODE["feasible"]]
     todo = np.array([c for c in todo if not np.isfinite(res.squeeze_limit[c])], dtype=np.int64)
     if not len(todo):
         return todo
+    s_max, _ = interval_ends(checker, res, todo)
+    F = checker.gripper.grip_force
+    s_min = np.where(np.isfinite(res.squeeze[todo]), res.squeeze[todo], 0.0)
+    bad = ~(s_max >= np.maximum(F, s_min) * (1 - 2 * REL_TOL))  # NaN, or contradicts the certificate
+    res.squeeze_limit[todo[~bad]] = s_max[~bad]
+    return todo[bad]
+
+
+def interval_ends(checker: ForceChecker, res: ForceResult, todo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """min(s_max, F_max) of candidates ``todo`` (n,) of the checker's last ``check``, whatever their
+    code, and each one's outcome (n,): ``END_SOLVED``; ``END_NONE``, some wrench admits no squeeze
+    within the limits and the cap (end NaN); ``END_FAILED``, a solve returned no answer (NaN)."""
+    d = res._data
     if "lim" not in d or checker.problems["limit"].solver is None:
         _prepare(checker, d)
     cap = checker.gripper.max_force
     pos = {int(c): j for j, c in enumerate(d["idx"])}
-    J = np.array([pos[int(c)] for c in todo])
+    J = np.array([pos[int(c)] for c in todo], dtype=np.int64)
     low, high = np.minimum(d["lim_lo"][J], cap), np.minimum(d["lim_hi"][J], cap)
     s_max = np.full(len(J), cap)  # the hand squeezes no harder
+    outcome = np.full(len(J), END_SOLVED, dtype=np.int8)
     open_ = np.ones(low.shape, dtype=bool)  # the wrenches that may still hold the minimum
     while True:  # rounds: one solve per candidate, then the bounds from all the new solutions
         if checker.screen:
@@ -157,8 +172,8 @@ def fill_squeeze_limit(checker: ForceChecker, res: ForceResult, which) -> np.nda
         s, x = np.full(len(live), np.nan), np.zeros((len(live), 8))
         for i, (r, kk) in enumerate(zip(live, k)):
             st, si, xi = checker._solve("limit", d["lim"][J[r]], d["b_lim"][kk], res)
-            if st != 0:  # no solution: the end is not to be trusted, nothing more to solve
-                s_max[r], open_[r] = np.nan, False
+            if st != 0:  # no admissible squeeze, or no answer: nothing more to solve
+                s_max[r], open_[r], outcome[r] = np.nan, False, END_NONE if st == 1 else END_FAILED
                 continue
             s[i], x[i] = si, xi
             s_max[r] = min(s_max[r], cap if si >= cap * (1 - 2 * REL_TOL) else si)  # the cap row holds it
@@ -166,8 +181,4 @@ def fill_squeeze_limit(checker: ForceChecker, res: ForceResult, which) -> np.nda
         if checker.screen and ok.any():
             moved = np.minimum(moved_bounds(d, J[live[ok]], k[ok], s[ok], x[ok]), cap)
             low[live[ok]] = np.maximum(low[live[ok]], moved)
-    F = checker.gripper.grip_force
-    s_min = np.where(np.isfinite(res.squeeze[todo]), res.squeeze[todo], 0.0)
-    bad = ~(s_max >= np.maximum(F, s_min) * (1 - 2 * REL_TOL))  # NaN, or contradicts the certificate
-    res.squeeze_limit[todo[~bad]] = s_max[~bad]
-    return todo[bad]
+    return s_max, outcome
