@@ -73,3 +73,21 @@ def test_summary_ends_with_the_pair_auc_per_negative_reason(tmp_path):
     assert text.index("Table I:") < text.index("pair-ranking AUC per negative reason")
     assert "| Variant | all | force | pad_collision | not_antipodal | too_wide |" in text
     assert "| full | 0.812 | 0.700 | – | – | – |" in text
+
+
+def test_table5_is_written_and_summarised_without_a_paper_counterpart(tmp_path):
+    rows = pd.DataFrame(
+        [
+            {"method": m, "subset": s, "n": 4, "success": 50.0, "slipped": 25.0, "broke": 25.0}
+            | {"collision_on_approach": 0.0, "appropriate": a, "force_error_n": e, "mean_force_n": 20.0}
+            for m, a, e in (("force_oracle", 100.0, 0.0), ("force_fixed", 25.0, 7.5))
+            for s in ("all", "heavy", "fragile")
+        ]
+    )
+    csv, md, tex = tables.write_table(rows, None, tmp_path / "table5_force", "Table V", "force", ["a note."])
+    assert "Appropriate force %" in md.read_text() and "a note." in md.read_text() and tex.exists()
+    lines = summary.side_by_side(csv, "force").splitlines()
+    assert len(lines) == 2 + 6 and lines[2].startswith("| force_oracle | all | 4 | 50.0 |")
+    assert lines[-1].endswith("| 25.0 | 7.50 | 20.00 |")
+    out = summary.write_summary({"table5_force": csv}, {"objects": 1}, tmp_path / "summary.md", "test")
+    assert "**Table V:" in out.read_text()

@@ -84,13 +84,13 @@ PARAMS = {"n_samples": 200, "max_pairs": 30, "min_positives": 10, "disturbance_t
 
 @pytest.fixture(scope="module")
 def boxes(tmp_path_factory):
-    """A 6 x 4 x 10 cm box (240 cm^3): ordinary (1,400 kg/m^3, limit 1 kN), heavy (20,000 kg/m^3,
-    4.8 kg: a side grasp at mu 0.45 needs 52 N) and fragile (limit 10 N, 0.12 kg)."""
+    """A 6 x 4 x 10 cm box (240 cm^3): ordinary (1,400 kg/m^3, limit 1 kN), heavy (12,000 kg/m^3,
+    2.9 kg: a side grasp at mu 0.45 needs 32 N) and fragile (limit 10 N, 0.12 kg)."""
     tmp = tmp_path_factory.mktemp("boxes")
     box = write_object(tmp, "box", box_parts(), ["body"])
     insts = [
         instance(box, 0, [0.45], [1400], [1e3]),
-        instance(box, 1, [0.45], [20000], [1e3]),
+        instance(box, 1, [0.45], [12000], [1e3]),
         instance(box, 2, [0.8], [500], [10.0]),
     ]
     objects, table = tables([box], insts)

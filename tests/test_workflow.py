@@ -210,6 +210,26 @@ def test_dag_runs_the_challenge_set_through_the_test_sets_rules(ci_run):
         assert set(trials.instance_id) <= set(kept.instance_id) and set(trials.method) == {"analytical@challenge"}
 
 
+def test_dag_writes_table5_from_the_force_labels_of_the_test_objects(ci_run):
+    results = ci_run / "results"
+    splits = pd.read_parquet(results / "splits/splits.parquet")
+    force = pd.concat(pd.read_parquet(p) for p in sorted((results / "grasps/force").glob("shard-*.parquet")))
+    grasps = pd.concat(pd.read_parquet(p) for p in sorted(results.glob("grasps/shard-*.parquet")))
+    assert set(grasps.instance_id) <= set(force.instance_id)  # 20 N holds a subset of what some force holds
+    test = pd.read_parquet(results / "force/test.parquet")
+    assert set(test.object_id) <= set(splits.object_id[splits.split.isin(["test", "test_spare"])])
+    assert set(test.instance_id) <= set(force.instance_id) and len(test) > 0
+    table = pd.read_csv(results / "tables/table5_force.csv").set_index(["method", "subset"])
+    assert int(table.loc[("force_fixed", "all"), "n"]) == len(test)
+    for method in ("force_oracle", "force_fixed", "force_heuristic"):
+        pairs = pd.concat(pd.read_parquet(p) for p in sorted((results / f"force/methods/{method}").glob("shard-*")))
+        trials = pd.concat(pd.read_parquet(p) for p in sorted((results / f"force/sim/{method}").glob("shard-*")))
+        forces = pairs.set_index("instance_id").grip_force.clip(upper=70.0)
+        assert sorted(trials.instance_id) == sorted(test.instance_id)  # top-1 only, one pair each
+        np.testing.assert_allclose(trials.set_index("instance_id").grip_force, forces.loc[trials.instance_id])
+    assert table.loc[("force_oracle", "all"), "appropriate"] == 100.0
+
+
 def test_rerun_after_success_does_nothing(ci_run):
     proc = snakemake(ci_run, "-n")
     assert "Nothing to be done" in proc.stdout + proc.stderr

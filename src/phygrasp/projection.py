@@ -93,6 +93,10 @@ RULE_UNITS = {
         "test_objects",
     ),
     "rank_contact_graspnet_challenge": "cgn_objects",
+    # Table V: the force-labelled instances of the test objects, at most so many per object
+    **dict.fromkeys(
+        ["make_force_test_set", "rank_force_methods", "simulate_force", "make_force_table"], "test_objects"
+    ),
 }
 
 

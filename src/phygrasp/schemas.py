@@ -344,6 +344,29 @@ FORCED_PAIRS = _schema(
     [*RANKED_PAIRS, pa.field("grip_force", pa.float64(), nullable=False)],  # N
 )
 
+# Table V's test set (phygrasp.evaluation.force_table): force-labelled instances of the test objects
+FORCE_TEST = _schema(
+    "force_test",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("heavy", pa.bool_(), nullable=False),  # the grip force holds no candidate
+        pa.field("fragile", pa.bool_(), nullable=False),  # some candidate holds only below the grip force
+    ],
+)
+
+# the squeeze interval of the pair each Table V method grasps an instance by (N)
+FORCE_INTERVALS = _schema(
+    "force_intervals",
+    1,
+    [
+        pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("s_min", pa.float64(), nullable=False),
+        pa.field("end", pa.float64(), nullable=False),  # min(s_max, gripper.max_force)
+    ],
+)
+
 # --- VGN baseline: one TSDF volume per object (phygrasp.baselines.vgn.tsdf) ---------------------------------
 VGN_TSDF = _schema(
     "vgn_tsdf",

@@ -233,7 +233,8 @@ rule summarise_results:
         tables=expand(
             "results/tables/{table}.csv",
             table=["table1", "table1_check", "trial_outcomes", "table2", "table3"]
-            + (["table4_sim"] if CHALLENGE["twins_per_object"] else []),
+            + (["table4_sim"] if CHALLENGE["twins_per_object"] else [])
+            + ["table5_force"],
         ),
         models=expand("results/models/{variant}", variant=NET["variants"]),
         objects="results/objects/objects.parquet",

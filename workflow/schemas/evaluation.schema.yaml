@@ -29,6 +29,13 @@ properties:
       max_points: {type: integer, minimum: 256, default: 20000, description: network input points}
       gripper_depth: {type: number, exclusiveMinimum: 0, default: 0.1034, description: m, Panda grasp frame to fingertip line}
       max_grasps: {type: integer, minimum: 1, default: 50, description: ranked grasps kept per object}
+  force:
+    type: object
+    additionalProperties: false
+    description: "Table V (phygrasp.evaluation.force_table): the force-labelled test instances, each grasped by one pair at the fixed grip force and at a force set per pair"
+    properties:
+      oracle_factor: {type: number, minimum: 1, default: 1.2, description: "force_oracle squeezes at this multiple of the pair's least squeeze s_min, kept inside its admissible interval"}
+      heuristic_safety: {type: number, exclusiveMinimum: 0, default: 2.0, description: "force_heuristic squeezes at this multiple of m g / (2 mu_min), from the instance's mass and least part friction alone (an estimate from a stated mass and friction), capped at gripper.max_force"}
   challenge:
     type: object
     additionalProperties: false

@@ -4,6 +4,7 @@ from phygrasp.evaluation import methods
 from phygrasp.gripper import Gripper
 from phygrasp.schemas import (
     CLOUDS,
+    FORCED_PAIRS,
     INSTANCES,
     PREDICTIONS,
     RANKED_PAIRS,
@@ -19,8 +20,8 @@ with job(smk, "simulate_grasps") as run:
     p = smk.params
     if p.from_predictions:
         pairs = methods.from_predictions(read_table(smk.input.pairs, PREDICTIONS))
-    else:
-        pairs = read_table(smk.input.pairs, RANKED_PAIRS)
+    else:  # FORCED_PAIRS: a method that sets each pair's grip force (Table V)
+        pairs = read_table(smk.input.pairs, FORCED_PAIRS if getattr(p, "forced", False) else RANKED_PAIRS)
     # the shard's instances that the method ranked (test instances; a subset for slow methods)
     instances = read_tables([smk.input.instances], INSTANCES, keep_ids=pairs.column("instance_id").unique())
     gripper = Gripper.from_config(p.gripper)

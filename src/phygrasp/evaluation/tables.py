@@ -202,8 +202,8 @@ def write_table(
 ) -> list[Path]:
     """``out_stem``.csv (ours and paper rows, all numbers), .md and .tex (ours, then the paper's
     numbers as a separately labelled reference block; none when ``paper`` is None). ``kind``:
-    "success" (Tables I, III), "affordance" (Table II), "challenge" (Table IV-sim) or "outcomes"
-    (``outcomes.outcome_table``)."""
+    "success" (Tables I, III), "affordance" (Table II), "challenge" (Table IV-sim), "outcomes"
+    (``outcomes.outcome_table``) or "force" (Table V, ``force_table.force_table``)."""
     out_stem = Path(out_stem)
     out_stem.parent.mkdir(parents=True, exist_ok=True)
     note = (
@@ -228,6 +228,17 @@ def write_table(
             "the test objects is counted on that subset. after_success: the approach was clear but the "
             "trial was not stepped further, since a higher rank of the instance had already succeeded "
             "(evaluation.stop_after_success; top-k success and the collision share are unchanged by it)."
+        )
+    elif kind == "force":
+        cols = ["method", "subset", "n", "success", "slipped", "broke", "collision_on_approach"]
+        cols += ["appropriate", "force_error_n", "mean_force_n"]
+        headers = ["Method", "Subset", "n", "Success %", "Slipped %", "Broke %", "Collision %"]
+        headers += ["Appropriate force %", "Force error N", "Mean force N"]
+        note = (
+            "Top-1 trials, one pair per instance, the same pair for every row (the first of the instance's "
+            "force-aware positives in a seeded order): the rows differ in the grip force alone. Appropriate: "
+            "the force lies in the pair's admissible squeeze interval [s_min, min(s_max, max_force)]; force "
+            "error: its distance to that interval."
         )
     else:
         pattern_cols = rate_columns(ours)  # challenge_columns

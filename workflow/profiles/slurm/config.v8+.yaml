@@ -186,6 +186,22 @@ set-resources:
     mem_mb: 2048
     runtime: 10
     cpus_per_task: 1
+  make_force_test_set:
+    mem_mb: 2048
+    runtime: 10
+    cpus_per_task: 1
+  rank_force_methods:
+    mem_mb: 2048
+    runtime: 15
+    cpus_per_task: 1
+  simulate_force:
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  make_force_table:
+    mem_mb: 2048
+    runtime: 10
+    cpus_per_task: 1
   train_vgn:                 # mem_mb and runtime computed by the rule
     cpus_per_task: 1
   predict_vgn:
