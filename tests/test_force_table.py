@@ -46,7 +46,7 @@ def labelled(boxes):  # noqa: F811
 
 
 def test_every_method_grasps_the_same_pair_with_its_own_force(labelled, boxes):  # noqa: F811
-    chosen, intervals = force_methods(labelled, boxes[0], ["box:0", "box:1", "box:2"], Gripper(), CFG, seed=0)
+    chosen, intervals = force_methods(labelled, boxes[0], ["box:0", "box:1", "box:2"], Gripper(), CFG, 9.81, seed=0)
     assert intervals.schema.equals(FORCE_INTERVALS) and sorted(chosen) == sorted(FORCE_METHODS)
     oracle, fixed, heuristic = (chosen[m].to_pandas().set_index("instance_id") for m in FORCE_METHODS)
     for m in FORCE_METHODS:
@@ -59,16 +59,16 @@ def test_every_method_grasps_the_same_pair_with_its_own_force(labelled, boxes): 
     want = np.minimum(2.0 * inst.mass * 9.81 / (2 * inst.part_friction.map(min)), 70.0)
     np.testing.assert_allclose(heuristic.grip_force, want.loc[heuristic.index])
     assert span.loc["box:1", "s_min"] > 20.0 and span.loc["box:2", "end"] < 20.0  # heavy and fragile
-    assert force_methods(labelled, boxes[0], ["box:1"], Gripper(), CFG, 0)[1].column("instance_id").to_pylist() == [
-        "box:1"
-    ]
+    assert force_methods(labelled, boxes[0], ["box:1"], Gripper(), CFG, 9.81, 0)[1].column(
+        "instance_id"
+    ).to_pylist() == ["box:1"]
 
 
 def test_only_a_chosen_force_lifts_the_heavy_box_and_spares_the_fragile_one(labelled, boxes, tmp_path):  # noqa: F811
     """The heavy box needs more than 20 N, the fragile one breaks at 20 N: the oracle's force,
     inside each pair's interval, holds both; the fixed 20 N drops one and crushes the other."""
     table, objects, root, _ = boxes
-    chosen, _ = force_methods(labelled, table, ["box:1", "box:2"], Gripper(), CFG, seed=0)
+    chosen, _ = force_methods(labelled, table, ["box:1", "box:2"], Gripper(), CFG, 9.81, seed=0)
     args = (table, objects, root, Gripper(), {}, tmp_path, 1)
     oracle = methods.evaluate(chosen["force_oracle"], "force_oracle", *args, stop_after_success=True)
     fixed = methods.evaluate(chosen["force_fixed"], "force_fixed", *args, stop_after_success=True)

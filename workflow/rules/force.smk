@@ -1,8 +1,9 @@
 # Force-aware grasping (Table V): the test objects' force-labelled instances, grasped by one pair
 # each at a fixed and at a chosen grip force, tried in the simulator with that force.
 
+from phygrasp.evaluation.force_table import FORCE_METHODS
+
 FORCE = EVAL["force"]
-FORCE_METHODS = ["force_oracle", "force_fixed", "force_heuristic"]
 
 
 wildcard_constraints:
@@ -43,9 +44,10 @@ rule rank_force_methods:
     conda:
         "../envs/core.yaml"
     params:
-        methods=FORCE_METHODS,  # in the order of output.pairs
+        methods=list(FORCE_METHODS),  # in the order of output.pairs
         gripper=config["gripper"],
         force=FORCE,
+        gravity=config["gravity"],
         seed=config["seed"],
     script:
         "../scripts/rank_force_methods.py"
@@ -92,7 +94,7 @@ rule make_force_table:
     conda:
         "../envs/core.yaml"
     params:
-        methods=FORCE_METHODS,  # method-major, as input.trials
+        methods=list(FORCE_METHODS),  # method-major, as input.trials
         title="Table V: a fixed grip force against a force set per pair, on the force-labelled test instances",
     script:
         "../scripts/make_force_table.py"

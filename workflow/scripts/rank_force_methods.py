@@ -13,6 +13,7 @@ with job(smk, "rank_force_methods") as run:
         test,
         Gripper.from_config(p.gripper),
         p.force,
+        p.gravity,
         p.seed,
     )
     for method, path in zip(p.methods, smk.output.pairs, strict=True):

@@ -1,7 +1,8 @@
 """Table V (issue 38): the fixed grip force against a force set per pair, on the force-aware test set.
 
     force_test_set(force_grasps, splits, max_per_object, seed)        -> FORCE_TEST
-    force_methods(force_grasps, instances, test, gripper, cfg, seed)  -> ({method: FORCED_PAIRS}, FORCE_INTERVALS)
+    force_methods(force_grasps, instances, test, gripper, cfg, gravity, seed)
+                                                                      -> ({method: FORCED_PAIRS}, FORCE_INTERVALS)
     force_table(trials, intervals, test)                              -> Table V rows
 
 The test set is every force-labelled instance (docs/force-model.md §5.2) of the test objects, at
@@ -38,7 +39,6 @@ FORCE_METHODS = ("force_oracle", "force_fixed", "force_heuristic")
 SUBSETS = ("all", "heavy", "fragile")
 OUTCOMES = ("success", "slipped", "broke", "collision_on_approach")  # the shares Table V shows
 SLACK = 1e-6  # relative, on an interval's ends
-G = 9.81
 
 
 def force_test_set(force_grasps: pa.Table, splits: pa.Table, max_per_object: int, seed: int) -> pa.Table:
@@ -67,11 +67,12 @@ def force_test_set(force_grasps: pa.Table, splits: pa.Table, max_per_object: int
 
 
 def force_methods(
-    force_grasps: pa.Table, instances: pa.Table, test_ids, gripper: Gripper, cfg: Mapping, seed: int
+    force_grasps: pa.Table, instances: pa.Table, test_ids, gripper: Gripper, cfg: Mapping, gravity: float, seed: int
 ) -> tuple[dict[str, pa.Table], pa.Table]:
     """Every Table V method's top-1 pair and force (FORCED_PAIRS) on the test instances among
     ``force_grasps``'s rows, and the pair's interval (FORCE_INTERVALS: instance_id, s_min, end; the
-    methods share the pair). ``instances`` (INSTANCES) gives the heuristic its mass and friction."""
+    methods share the pair). ``instances`` (INSTANCES) gives the heuristic its mass and friction,
+    ``gravity`` (m/s^2) its weight; ``cfg``: evaluation.force."""
     test = set(test_ids)
     physical = {r["instance_id"]: r for r in instances.select(["instance_id", "mass", "part_friction"]).to_pylist()}
     rows: dict[str, dict[str, list]] = {m: {k: [] for k in FORCED_PAIRS.names} for m in FORCE_METHODS}
@@ -85,7 +86,7 @@ def force_methods(
         lo = float(force_grasps.column("pos_squeeze_min")[i][k].as_py())
         hi = float(force_grasps.column("pos_squeeze_max")[i][k].as_py())
         inst = physical[iid]
-        weight_squeeze = inst["mass"] * G / (2 * min(inst["part_friction"]))
+        weight_squeeze = inst["mass"] * gravity / (2 * min(inst["part_friction"]))
         force = {
             "force_oracle": min(max(cfg["oracle_factor"] * lo, lo), hi),
             "force_fixed": gripper.grip_force,
