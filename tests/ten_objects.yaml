@@ -18,6 +18,8 @@ features:
     points_per_pass: 256
 network:
   epochs: 2
+  force_head:
+    epochs: 2
 evaluation:
   contact_graspnet:
     max_objects: 1

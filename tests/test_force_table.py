@@ -98,8 +98,19 @@ def test_the_rows_count_outcomes_and_forces_per_subset():
             "duration_s": 0.01,
         }
     )
-    rows = force_table({"m": pa.Table.from_pandas(trials, schema=SIM_TRIALS)}, intervals, test).set_index("subset")
+    trials = pa.Table.from_pandas(trials, schema=SIM_TRIALS)
+    rows = force_table({"m": trials}, {"m": intervals}, test).set_index("subset")
     assert rows.loc["all", "n"] == 4 and rows.loc["all", "success"] == 50.0 and rows.loc["all", "appropriate"] == 50.0
     assert rows.loc["heavy", "slipped"] == 50.0 and rows.loc["heavy", "force_error_n"] == 5.0  # a: 10 N short, b: 0
     assert rows.loc["fragile", "broke"] == 100.0 and rows.loc["fragile", "force_error_n"] == 12.0
     assert rows.loc["all", "mean_force_n"] == 25.0
+    # a method whose pairs have no intervals gets no rate; a pair that holds at no squeeze is never appropriate
+    both = force_table({"m": trials, "u": trials}, {"m": intervals}, test).set_index(["method", "subset"])
+    assert np.isnan(both.loc[("u", "all"), "appropriate"]) and both.loc[("u", "all"), "success"] == 50.0
+    # an instance the method found no pair for is a failure, with no force to rate
+    partial = force_table({"m": trials.slice(0, 3)}, {"m": intervals}, test).set_index("subset")
+    assert partial.loc["all", "n"] == 4 and partial.loc["all", "success"] == 25.0
+    assert partial.loc["all", "appropriate"] == 33.3 and partial.loc["all", "mean_force_n"] == 26.67
+    none = intervals.set_column(1, "s_min", pa.array([np.nan, 25.0, 2.0, 5.0]))
+    rows = force_table({"m": trials}, {"m": none}, test).set_index("subset")
+    assert rows.loc["heavy", "appropriate"] == 50.0 and rows.loc["heavy", "force_error_n"] == 0.0  # b only

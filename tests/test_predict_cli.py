@@ -114,11 +114,9 @@ def test_predict_on_a_multi_part_millimetre_mesh_says_what_it_assumed(results, t
         main(["predict", str(path), "--text", TEXT, "--results", str(results), "--out", str(out), "--threads", "2"])
         == 0
     )
-    printed = dict(
-        line.removeprefix("assumed ").split(": ", 1)
-        for line in capsys.readouterr().out.splitlines()
-        if line.startswith("assumed ")
-    )
+    lines = capsys.readouterr().out.splitlines()
+    printed = dict(line.removeprefix("assumed ").split(": ", 1) for line in lines if line.startswith("assumed "))
+    printed_lines = [line for line in lines if line.startswith("#")]
     result = json.loads((out / "grasps.json").read_text())
     assert printed == result["assumed"] and result["units_scale_to_m"] == 1e-3 and result["up"] == "z"
     assert printed["units"].startswith("mm (auto: bounding-box diagonal") and printed["up"] == "z (auto: not glTF)"
@@ -128,6 +126,10 @@ def test_predict_on_a_multi_part_millimetre_mesh_says_what_it_assumed(results, t
     scan = trimesh.load(path, force="mesh")
     pairs = np.array([[p["p1"], p["p2"]] for p in result["pairs"]]).reshape(-1, 3)
     assert len(result["pairs"]) == 5 and trimesh.proximity.closest_point(scan, pairs)[1].max() < 1e-3  # mm
+    # every grasp with its force head's squeeze, printed beside it
+    forces = [p["grip_force"] for p in result["pairs"]]
+    assert result["force_head"].endswith("force/full") and all(0 < f <= 70 for f in forces)
+    assert len(set(forces)) > 1 and f"force {forces[0]:.1f} N " in printed_lines[0]
 
 
 def test_assumptions_flag_a_size_no_gripper_could_hold(tmp_path):

@@ -228,6 +228,23 @@ def test_dag_writes_table5_from_the_force_labels_of_the_test_objects(ci_run):
         assert sorted(trials.instance_id) == sorted(test.instance_id)  # top-1 only, one pair each
         np.testing.assert_allclose(trials.set_index("instance_id").grip_force, forces.loc[trials.instance_id])
     assert table.loc[("force_oracle", "all"), "appropriate"] == 100.0
+    # the learned rows: each head-carrying variant's own top-1 pair at 20 N and at its head's force,
+    # and the shared pair at its head's force, each trial closing at the force of its row
+    own = pd.read_parquet(results / "force/learned/full_fixed.parquet")
+    assert set(own.instance_id) <= set(test.instance_id) and (own["rank"] == 0).all() and (own.grip_force == 20).all()
+    predicted = pd.read_parquet(results / "force/learned/full_force.parquet")
+    np.testing.assert_array_equal(np.stack(predicted.p1), np.stack(own.p1))  # the same pairs
+    assert ((predicted.grip_force > 0) & (predicted.grip_force <= 70)).all() and predicted.grip_force.nunique() > 1
+    shared = pd.read_parquet(results / "force/learned/full_force_shared.parquet").set_index("instance_id")
+    oracle = pd.concat(pd.read_parquet(p) for p in sorted((results / "force/methods/force_oracle").glob("shard-*")))
+    oracle = oracle.set_index("instance_id").loc[shared.index]
+    np.testing.assert_array_equal(np.stack(shared.p1), np.stack(oracle.p1))  # the oracle's pair, another force
+    trials = pd.read_parquet(results / "force/sim/full_force/shard-0.parquet").set_index("instance_id")
+    np.testing.assert_allclose(trials.grip_force, predicted.set_index("instance_id").grip_force.loc[trials.index])
+    intervals = pd.read_parquet(results / "force/learned/intervals/full/shard-0.parquet")
+    assert sorted(intervals.instance_id) == sorted(own.instance_id)
+    for method in ("full_fixed", "full_force", "full_force_shared", "no_language_force"):
+        assert table.loc[(method, "all"), "n"] == len(test) and not np.isnan(table.loc[(method, "all"), "appropriate"])
 
 
 def test_rerun_after_success_does_nothing(ci_run):

@@ -11,7 +11,8 @@ VISION = {"epochs": 1, "seg_width": 16, "cls_width": 16, "points_per_pass": 256,
 
 def make_trained_results(root: Path, layer: int) -> Path:
     """``root`` with a 1-epoch PointNeXt pair (``features/vision_model``), a 1-epoch full bridge
-    network (``models/full``, synthetic data with the real feature sizes) and language-feature
+    network (``models/full``, synthetic data with the real feature sizes), a 1-epoch force head on it
+    (``models/force/full``) and language-feature
     metadata naming the bundled LM at ``layer`` (``features/language/neutral.parquet``)."""
     import torch
 
@@ -20,6 +21,7 @@ def make_trained_results(root: Path, layer: int) -> Path:
     from phygrasp.features.vision import pretrain_vision
     from phygrasp.language.llm import bundled_model_path
     from phygrasp.network.data import BridgeData
+    from phygrasp.network.force_head import ForceData, train_force_head
     from phygrasp.network.synthetic import make_tables
     from phygrasp.network.train import train_bridge
 
@@ -33,6 +35,17 @@ def make_trained_results(root: Path, layer: int) -> Path:
     )
     net_cfg = {"epochs": 1, "batch_size": 8, "hidden": 32, "code": 16, "fused": 16, "local_width": 16, "embedding": 8}
     train_bridge("full", data, net_cfg, 0, root / "models" / "full", device="cpu")
+    every = np.ones(len(data.pos_pairs))  # each positive held from 5 N to 60 N
+    head = {"epochs": 1, "batch_size": 8, "pairs_per_instance": 4, "hidden": 16}
+    train_force_head(
+        root / "models" / "full",
+        ForceData(data, 5 * every, 60 * every),
+        head,
+        1.2,
+        0,
+        root / "models" / "force" / "full",
+        device="cpu",
+    )
     (root / "features" / "language").mkdir(parents=True)
     write_language_features(
         root / "features" / "language" / "neutral.parquet",

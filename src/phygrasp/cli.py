@@ -124,6 +124,7 @@ def _predict(args: argparse.Namespace) -> int:
     for pair in result["pairs"]:
         print(
             f"#{pair['rank'] + 1}  score {pair['score']:.3f}  width {pair['width'] * 1000:.1f} mm  "
+            f"force {pair['grip_force']:.1f} N{'' if result['force_head'] else ' (fixed)'}  "
             f"p1 {json.dumps([round(x, 4) for x in pair['p1']])}  p2 {json.dumps([round(x, 4) for x in pair['p2']])}"
         )
     print(f"wrote {json_path} and {png_path}")

@@ -93,6 +93,10 @@ def defaults(*path: str) -> dict:
     return copy.deepcopy(node)
 
 
+# the network section's keys that are the workflow's (which variants, where, the scaling curve, the
+# force head), not the bridge network's training
+NETWORK_WORKFLOW_KEYS = ("variants", "device", "scaling", "force_head")
+
 # simulation keys that shape the convex decomposition (the rest shape the trial); a changed trial
 # setting must never decompose a mesh again
 DECOMPOSITION_KEYS = (

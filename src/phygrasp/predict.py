@@ -9,7 +9,9 @@ padded to ``n_points``), then
 the trained PointNeXt features (``phygrasp.features.vision.extract_vision``), the sentence's LM
 feature (``phygrasp.features.language``, same model and layer as the training features), and the
 bridge network's pair inference (``phygrasp.network.inference.predict_pairs`` on a one-instance
-``BridgeData``). Output: ranked pairs as JSON and a PNG of the predicted affordance map.
+``BridgeData``), and, where the variant has a force head (``phygrasp.network.force_head``), the
+grip force of each pair (else the gripper's fixed force). Output: ranked pairs as JSON and a PNG
+of the predicted affordance map.
 
 Point coordinates in the output are in the INPUT file's frame and units; widths are in metres
 (the gripper's unit). The output's ``assumed`` says in words which units, up axis, size and parts
@@ -133,14 +135,23 @@ def object_cloud(
 def workflow_layout(results: Path, variant: str) -> TrainedModels:
     """Where the workflow writes a trained ``variant`` under ``results`` (the CLI's one map of the
     results folder; jobs get their paths from their rules): ``models/<variant>``,
-    ``features/vision_model`` (absent with official checkpoints) and the language features of
-    training, the neutral sentence's or else the first shard's (absent before extraction)."""
+    ``features/vision_model`` (absent with official checkpoints), the language features of
+    training, the neutral sentence's or else the first shard's (absent before extraction), and
+    the force head ``models/force/<variant>`` (absent for a variant without one)."""
+    from phygrasp.network.force_head import CHECKPOINT
+
     results = Path(results)
     vision = results / "features" / "vision_model"
     language = results / "features" / "language"
     files = [language / "neutral.parquet"] if (language / "neutral.parquet").is_file() else []
     files = files or sorted(language.glob("shard-*.parquet"))[:1]
-    return TrainedModels(results / "models" / variant, vision if vision.is_dir() else None, files[0] if files else None)
+    head = results / "models" / "force" / variant
+    return TrainedModels(
+        results / "models" / variant,
+        vision if vision.is_dir() else None,
+        files[0] if files else None,
+        head if (head / CHECKPOINT).is_file() else None,
+    )
 
 
 def trained_n_points(results: Path) -> int:
@@ -181,7 +192,8 @@ def predict(
     which a part segmenter (``seg_model: pointnext_s_partseg``) is conditioned on through
     ``seg_category_ids`` and so requires; other segmenters ignore it. ``units``, ``up``, ``size``: as
     ``phygrasp.objects.frames.object_frame``. Returns a JSON-able dict: ``pairs`` (rank, p1, p2,
-    n1, n2 in the file's frame and units, width in m, score, match_prob, affordance), the cloud
+    n1, n2 in the file's frame and units, width in m, score, match_prob, affordance, grip_force in
+    N: the force head's, else the gripper's fixed force), the cloud
     (``xyz`` in the file's frame, ``affordance``), ``assumed`` (:func:`assumptions`) and provenance."""
     import torch
 
@@ -239,7 +251,16 @@ def predict(
         raise ValueError(f"feature sizes {got} do not match the bridge network's {dims}")
 
     data = bridge_inputs(xyz, normals, global_feat[0], local_feat[0], lang[0], neutral)
-    pairs, maps = predict_pairs(model_dir, data, None, inference, gripper or Gripper(), device)
+    gripper = gripper or Gripper()
+    pairs, maps = predict_pairs(model_dir, data, None, inference, gripper, device)
+    if trained.force_head is not None:  # the head's force per pair, else the fixed grip force
+        from phygrasp.network.force_head import predict_forces
+
+        index = np.zeros(pairs.num_rows, np.int64)
+        i, j = (pairs.column(c).to_numpy() for c in ("i", "j"))
+        forces = predict_forces(model_dir, trained.force_head, data, index, i, j, gripper.max_force, device)
+    else:
+        forces = np.full(pairs.num_rows, gripper.grip_force)
     to_file = np.linalg.inv(transform[:3, :3])
     back = lambda a: (np.asarray(a, np.float64).reshape(-1, 3) @ to_file.T).tolist()  # noqa: E731
     rot_back = lambda a: (np.asarray(a, np.float64).reshape(-1, 3) @ (to_file * scale).T).tolist()  # noqa: E731
@@ -256,8 +277,9 @@ def predict(
             "match_prob": float(m),
             "affordance": [float(ai), float(aj)],
             "index": [int(i), int(j)],
+            "grip_force": float(f),
         }
-        for r, a, b, na, nb, w, s, m, ai, aj, i, j in zip(
+        for r, a, b, na, nb, w, s, m, ai, aj, i, j, f in zip(
             p["rank"],
             back(p["p1"]),
             back(p["p2"]),
@@ -270,6 +292,7 @@ def predict(
             p["affordance_j"],
             p["i"],
             p["j"],
+            forces,
         )
     ]
     if len(ranked) < inference.get("top_k", 5):
@@ -280,6 +303,7 @@ def predict(
         "category": category,
         "variant": variant,
         "checkpoint": str(checkpoint),
+        "force_head": None if trained.force_head is None else str(trained.force_head),
         "language_layer": int(layer),
         "units_scale_to_m": scale,
         "up": frame.up_axis,

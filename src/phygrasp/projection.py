@@ -95,8 +95,18 @@ RULE_UNITS = {
     "rank_contact_graspnet_challenge": "cgn_objects",
     # Table V: the force-labelled instances of the test objects, at most so many per object
     **dict.fromkeys(
-        ["make_force_test_set", "rank_force_methods", "simulate_force", "make_force_table"], "test_objects"
+        [
+            "make_force_test_set",
+            "rank_force_methods",
+            "rank_force_learned",
+            "label_force_pairs",
+            "simulate_force",
+            "make_force_table",
+        ],
+        "test_objects",
     ),
+    "extract_language_force_only": "instances",  # the force-only ones: a share of the instances
+    "train_force_head": "train",  # the force-labelled training instances, a fixed number of epochs
 }
 
 

@@ -359,9 +359,11 @@ FORCE_TEST = _schema(
 # the squeeze interval of the pair each Table V method grasps an instance by (N)
 FORCE_INTERVALS = _schema(
     "force_intervals",
-    1,
+    2,
     [
         pa.field("instance_id", pa.string(), nullable=False),
+        pa.field("i", pa.int32(), nullable=False),  # cloud index nearest the pair's p1 (a force head's input)
+        pa.field("j", pa.int32(), nullable=False),  # cloud index nearest p2
         pa.field("s_min", pa.float64(), nullable=False),
         pa.field("end", pa.float64(), nullable=False),  # min(s_max, gripper.max_force)
     ],

@@ -3,6 +3,7 @@ import glob
 from types import SimpleNamespace
 
 from phygrasp import tracking
+from phygrasp.config import NETWORK_WORKFLOW_KEYS
 from phygrasp.grasps.labels import label_error_warning
 from phygrasp.schemas import REJECTS, read_tables
 
@@ -36,6 +37,7 @@ FEAT = config["features"]
 OFFICIAL_VISION = bool(FEAT["vision"]["seg_checkpoint"] and FEAT["vision"]["cls_checkpoint"])
 VISION_MODEL = [] if OFFICIAL_VISION else ["results/features/vision_model"]
 NET = config["network"]
+BRIDGE_TRAINING = {k: v for k, v in NET.items() if k not in NETWORK_WORKFLOW_KEYS}
 # the choices compared; w/o Language and the configured feature are the main run's models.
 # extract_language writes every choice's feature whether or not the comparison is on (the same
 # pass of the model), so switching it on later never reruns the language features.

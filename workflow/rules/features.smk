@@ -73,6 +73,25 @@ rule extract_language:
         "../scripts/extract_language.py"
 
 
+# the force head's (Table V) instances that only a squeeze other than the grip force holds
+use rule extract_language as extract_language_force_only with:
+    input:
+        summaries="results/language/shard-{shard}.parquet",
+        labelled="results/grasps/shard-{shard}.parquet",
+        force="results/grasps/force/shard-{shard}.parquet",
+    output:
+        features="results/features/language/force-only/shard-{shard}.parquet",
+        choices=[],
+    log:
+        "results/logs/features/extract_language_force_only-{shard}.log",
+    benchmark:
+        "results/benchmarks/features/extract_language_force_only-{shard}.tsv"
+    priority: 0
+    params:
+        language=FEAT["language"],
+        choices=[],
+
+
 rule encode_neutral_sentence:
     output:
         "results/features/language/neutral.parquet",

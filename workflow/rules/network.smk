@@ -22,7 +22,7 @@ rule train_bridge:
         mem_mb=job_mem_mb,  # JOB_SIZES in common.smk: the model and the numbers it comes from
         runtime=job_runtime,
     params:
-        network={k: v for k, v in NET.items() if k not in ("variants", "device", "scaling")},
+        network=BRIDGE_TRAINING,
         device=NET["device"],
         seed=config["seed"],
         train_fraction=1.0,

@@ -20,7 +20,7 @@ use rule train_bridge as train_bridge_fraction with:
         "results/benchmarks/scaling/train_bridge_fraction-{variant}-{fraction}.tsv"
     priority: 0
     params:
-        network={k: v for k, v in NET.items() if k not in ("variants", "device", "scaling")},
+        network=BRIDGE_TRAINING,
         device=NET["device"],
         seed=config["seed"],
         train_fraction=lambda wildcards: float(wildcards.fraction),

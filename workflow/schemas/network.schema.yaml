@@ -50,3 +50,20 @@ properties:
         uniqueItems: true
         minItems: 1
         default: [full, no_language]
+  force_head:
+    type: object
+    additionalProperties: false
+    description: "the force head (phygrasp.network.force_head): a grip force per pair, trained on the force-aware labels over a frozen bridge network, towards evaluation.force's oracle force; Table V's learned rows"
+    properties:
+      variants:
+        type: array
+        items: {enum: [full, no_local, no_global, no_language]}
+        uniqueItems: true
+        default: [full, no_language]
+        description: "variants that get a head (those not in network.variants are skipped); empty = none, Table V without learned rows"
+      epochs: {type: integer, minimum: 1, default: 20, description: "training epochs; the epoch of least validation loss is kept"}
+      batch_size: {type: integer, minimum: 1, default: 64, description: instances per step}
+      pairs_per_instance: {type: integer, minimum: 1, default: 16, description: admissible pairs per instance per step}
+      lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam learning rate}
+      hidden: {type: integer, minimum: 1, default: 256}
+      threads: {type: integer, minimum: 1, default: 1, description: torch CPU threads per job}

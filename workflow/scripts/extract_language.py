@@ -1,5 +1,5 @@
 from phygrasp.features.language import feature_sets_from_path, feature_texts, parse_choice, write_language_features
-from phygrasp.schemas import GRASPS, LANGUAGE, SPLITS, read_table, read_tables
+from phygrasp.schemas import FORCE_GRASPS, GRASPS, LANGUAGE, SPLITS, read_table, read_tables
 from phygrasp.workflow import job
 
 smk = snakemake  # noqa: F821
@@ -9,6 +9,10 @@ with job(smk, "extract_language") as run:
         labelled = read_table(smk.input.kept, SPLITS, ["instance_id"]).column("instance_id")
     else:
         labelled = read_table(smk.input.labelled, GRASPS, ["instance_id"]).column("instance_id")
+    if "force" in smk.input.keys():  # the force-labelled instances that the fixed-force ones leave out
+        fixed = set(labelled.to_pylist())
+        force = read_table(smk.input.force, FORCE_GRASPS, ["instance_id"]).column("instance_id").to_pylist()
+        labelled = [i for i in force if i not in fixed]
     table = read_tables([smk.input.summaries], LANGUAGE, keep_ids=labelled)
     texts = feature_texts(table.column("summary").to_pylist(), table.column("paragraph").to_pylist())
     wanted = [(p["layer"], p["pooling"]), *(parse_choice(c) for c in smk.params.choices)]

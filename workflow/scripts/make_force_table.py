@@ -1,3 +1,4 @@
+from phygrasp.evaluation.force_learned import OWN_PAIR, learned_force_methods
 from phygrasp.evaluation.force_table import force_table
 from phygrasp.evaluation.methods import read_method_trials
 from phygrasp.evaluation.tables import write_table
@@ -8,11 +9,13 @@ from phygrasp.workflow import job
 smk = snakemake  # noqa: F821
 with job(smk, "make_force_table") as run:
     test = read_table(smk.input.test, FORCE_TEST)
-    ours = force_table(
-        read_method_trials(smk.input.trials, smk.params.methods),
-        read_tables(smk.input.intervals, FORCE_INTERVALS),
-        test,
-    )
+    shared = read_tables(smk.input.intervals, FORCE_INTERVALS)  # of the pair the shared-pair rows grasp by
+    intervals = {m: shared for m in smk.params.shared_pair}
+    own = iter(smk.input.own_intervals)  # variant-major: each variant's shards
+    for variant in smk.params.variants:  # its own pair: its fixed and force rows
+        table = read_tables([next(own) for _ in range(len(smk.input.intervals))], FORCE_INTERVALS)
+        intervals |= dict.fromkeys(learned_force_methods([variant], OWN_PAIR), table)
+    ours = force_table(read_method_trials(smk.input.trials, smk.params.methods), intervals, test)
     heavy, fragile = (sum(test.column(c).to_pylist()) for c in ("heavy", "fragile"))
     note = (
         f"{test.num_rows:,} force-labelled instances of the unseen test objects; heavy: {heavy:,} (the grip force "

@@ -15,6 +15,9 @@ steering.write_steering(rows, out_stem)                            -> [csv, md]
 grasp_figure.render_grasps_on_map(clouds, object_id, maps, grasps, title, out_path)
                                                                    -> one instance's top-1 grasps, PNG
 challenge_figure.render_twin_pairs(clouds, rows, out_path, title)  -> one twin pair per pattern, PNG
+force_table.force_test_set / force_methods / force_table             -> Table V's set, its rows without a network
+force_learned.learned_force_pairs(bridge_dir, head_dir, data, test_ids, shared, shared_index, inference,
+                                  gripper, variant)              -> {learned Table V row: FORCED_PAIRS}
 rulegraph.plot_rulegraph(names, edges, path)                       -> the workflow's rule graph, PNG
 evaluation_ids(splits, max_objects, seed) / simulated_object_ids(splits)
 """

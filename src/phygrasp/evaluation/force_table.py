@@ -19,7 +19,7 @@ orders the fixed-force ones), so the rows differ in the force alone:
   geometry, no fragility), capped at the hand's max_force.
 
 A force is *appropriate* when it lies in the pair's interval (1e-6 slack); its error is the
-distance to the interval (0 inside).
+distance to the interval (0 inside). The learned rows are ``force_learned``'s.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ import pandas as pd
 import pyarrow as pa
 
 from phygrasp.baselines.ranked import vecs
+from phygrasp.grasps.force_aware import oracle_force
 from phygrasp.gripper import Gripper
 from phygrasp.rng import rng_for
 from phygrasp.schemas import FORCE_INTERVALS, FORCE_TEST, FORCED_PAIRS
@@ -70,7 +71,7 @@ def force_methods(
     force_grasps: pa.Table, instances: pa.Table, test_ids, gripper: Gripper, cfg: Mapping, gravity: float, seed: int
 ) -> tuple[dict[str, pa.Table], pa.Table]:
     """Every Table V method's top-1 pair and force (FORCED_PAIRS) on the test instances among
-    ``force_grasps``'s rows, and the pair's interval (FORCE_INTERVALS: instance_id, s_min, end; the
+    ``force_grasps``'s rows, and the pair's interval (FORCE_INTERVALS: instance_id, its cloud indices, s_min, end; the
     methods share the pair). ``instances`` (INSTANCES) gives the heuristic its mass and friction,
     ``gravity`` (m/s^2) its weight; ``cfg``: evaluation.force."""
     test = set(test_ids)
@@ -81,6 +82,7 @@ def force_methods(
         if iid not in test:
             continue
         p1, p2 = vecs(force_grasps.column("pos_p1")[i]), vecs(force_grasps.column("pos_p2")[i])
+        index = force_grasps.column("pos_index")[i].as_py()
         n1, n2 = vecs(force_grasps.column("pos_n1")[i]), vecs(force_grasps.column("pos_n2")[i])
         k = int(rng_for(seed, "eval", "force_pair", iid).permutation(len(p1))[0])
         lo = float(force_grasps.column("pos_squeeze_min")[i][k].as_py())
@@ -88,39 +90,46 @@ def force_methods(
         inst = physical[iid]
         weight_squeeze = inst["mass"] * gravity / (2 * min(inst["part_friction"]))
         force = {
-            "force_oracle": min(max(cfg["oracle_factor"] * lo, lo), hi),
+            "force_oracle": float(oracle_force(lo, hi, cfg["oracle_factor"])),
             "force_fixed": gripper.grip_force,
             "force_heuristic": min(cfg["heuristic_safety"] * weight_squeeze, gripper.max_force),
         }
         for m in FORCE_METHODS:
             for key, value in zip(FORCED_PAIRS.names, (iid, 0, p1[k], p2[k], n1[k], n2[k], 0.0, force[m])):
                 rows[m][key].append(value.tolist() if isinstance(value, np.ndarray) else value)
-        for key, value in zip(FORCE_INTERVALS.names, (iid, lo, hi)):
+        for key, value in zip(FORCE_INTERVALS.names, (iid, *index[k], lo, hi)):
             spans[key].append(value)
     methods = {m: pa.Table.from_pydict(r, schema=FORCED_PAIRS) for m, r in rows.items()}
     return methods, pa.Table.from_pydict(spans, schema=FORCE_INTERVALS)
 
 
-def force_table(trials: Mapping[str, pa.Table], intervals: pa.Table, test: pa.Table) -> pd.DataFrame:
+def force_table(trials: Mapping[str, pa.Table], intervals: Mapping[str, pa.Table], test: pa.Table) -> pd.DataFrame:
     """Table V rows: per method and subset (all, heavy, fragile), the top-1 trials' outcome shares
-    (%), the appropriate-force rate (%), the mean force error and the mean force (N). An instance
-    without a trial is not counted (every test instance has its pair by construction)."""
+    (%), the appropriate-force rate (%), the mean force error and the mean force (N).
+    ``intervals`` (FORCE_INTERVALS) maps a method to the intervals of the pairs it grasps by (NaN
+    ends: a pair that holds at no squeeze, never appropriate, no error); a method without them
+    gets no rate or error. ``n`` counts the subset's test instances: one without a trial (a
+    method that found no pair) is a failure, and has no force."""
     sets = test.to_pandas().set_index("instance_id")
-    span = intervals.to_pandas().set_index("instance_id")
     out = []
     for m, table in trials.items():
         t = table.to_pandas()
-        t = t[t["rank"] == 0].set_index("instance_id")
-        force, lo, hi = t["grip_force"], span.loc[t.index, "s_min"], span.loc[t.index, "end"]
+        t = t[t["rank"] == 0].set_index("instance_id").reindex(sets.index)  # no trial: a failure
+        force = t["grip_force"]
+        span = intervals[m].to_pandas().set_index("instance_id") if m in intervals else pd.DataFrame()
+        known = t.index.isin(span.index) & force.notna()
+        span = span.reindex(t.index)
+        lo, hi = span.get("s_min", np.nan), span.get("end", np.nan)
         error = np.maximum(np.maximum(lo * (1 - SLACK) - force, force - hi * (1 + SLACK)), 0.0)
         for subset in SUBSETS:
             mine = t.index.isin(sets.index if subset == "all" else sets.index[sets[subset]])
-            n = int(mine.sum())
+            n, rated = int(mine.sum()), mine & known
             row = {"method": m, "subset": subset, "n": n}
             for reason in OUTCOMES:
                 row[reason] = round(100.0 * float((t.reason[mine] == reason).mean()), 1) if n else np.nan
-            row["appropriate"] = round(100.0 * float((error[mine] == 0).mean()), 1) if n else np.nan
-            row["force_error_n"] = round(float(error[mine].mean()), 2) if n else np.nan
-            row["mean_force_n"] = round(float(force[mine].mean()), 2) if n else np.nan
+            measured = error[rated][np.isfinite(error[rated])]
+            row["appropriate"] = round(100.0 * float((error[rated] == 0).mean()), 1) if rated.any() else np.nan
+            row["force_error_n"] = round(float(measured.mean()), 2) if len(measured) else np.nan
+            row["mean_force_n"] = round(float(force[mine].mean()), 2) if force[mine].notna().any() else np.nan
             out.append(row)
     return pd.DataFrame(out)

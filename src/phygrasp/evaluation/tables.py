@@ -235,10 +235,12 @@ def write_table(
         headers = ["Method", "Subset", "n", "Success %", "Slipped %", "Broke %", "Collision %"]
         headers += ["Appropriate force %", "Force error N", "Mean force N"]
         note = (
-            "Top-1 trials, one pair per instance, the same pair for every row (the first of the instance's "
-            "force-aware positives in a seeded order): the rows differ in the grip force alone. Appropriate: "
-            "the force lies in the pair's admissible squeeze interval [s_min, min(s_max, max_force)]; force "
-            "error: its distance to that interval."
+            "Top-1 trials, one pair per instance. The force_* rows and the learned *_force_shared rows grasp "
+            "by the same pair (the first of the instance's force-aware positives in a seeded order), so they "
+            "differ in the grip force alone; a variant's *_fixed and *_force rows grasp by its own top-1 pair "
+            "at the grip force and at its force head's. Appropriate: the force lies in the pair's admissible "
+            "squeeze interval [s_min, min(s_max, max_force)] (a pair that holds at no squeeze: never); force "
+            "error: its distance to that interval, over the pairs that have one."
         )
     else:
         pattern_cols = rate_columns(ours)  # challenge_columns

@@ -6,6 +6,8 @@ force), and affordance maps. The model is written down in docs/force-model.md.
     label_instances(instances, objects_table, objects_dir, clouds, gripper, params, seed, progress)
                                                                              -> (GRASPS, REJECTS, summary)
     label_instances_force_aware(...the same...)                              -> (GRASPS, REJECTS, FORCE_GRASPS, summary)
+    label_pairs(pairs, instances, objects_table, objects_dir, clouds, gripper, params)
+                                                                             -> FORCE_INTERVALS of given pairs
     render_affordance_maps(grasps, clouds, out_dir, ...)                     -> PNG paths
 """
 
@@ -18,6 +20,7 @@ __getattr__, __dir__, __all__ = lazy_exports(
         "DEFAULT_PARAMS": "labels",
         "label_instances": "labels",
         "label_instances_force_aware": "labels",
+        "label_pairs": "pair_labels",
         "sample_clouds": "labels",
     },
 )

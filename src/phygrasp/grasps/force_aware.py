@@ -12,6 +12,7 @@ no squeeze; ``solver_failure`` ones are never pairs.
     least_squeezes(checker, res, which)      -> s* (n,) up to the cap: inf beyond it, NaN on failure
     admissible(checker, res)                 -> Admissible (every candidate that holds at some force)
     fill_intervals(checker, res, adm, which) -> the kept ones' [s_min, end]; False where not trusted
+    oracle_force(s_min, end, factor)          -> factor x s_min kept inside [s_min, end]
 """
 
 from __future__ import annotations
@@ -37,6 +38,13 @@ class Admissible:
     at_grip: np.ndarray
     s_min: np.ndarray
     end: np.ndarray
+
+
+def oracle_force(s_min, end, factor: float) -> np.ndarray:
+    """The squeeze ``factor`` x s_min (N), kept inside each interval [s_min, end] (..., broadcast):
+    the least squeeze that holds, with a margin, and never one that crushes."""
+    s_min = np.asarray(s_min, dtype=np.float64)
+    return np.minimum(np.maximum(factor * s_min, s_min), np.asarray(end, dtype=np.float64))
 
 
 def least_squeezes(checker: ForceChecker, res: ForceResult, which: np.ndarray) -> np.ndarray:

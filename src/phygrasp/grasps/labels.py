@@ -134,18 +134,23 @@ def label_instances_force_aware(
     return _label_all(instances, objects_table, objects_dir, clouds, gripper, params, seed, progress, force_aware=True)
 
 
+def force_checker(gripper: Gripper, params: dict) -> ForceChecker:
+    """The labeller's force check for the resolved labelling ``params``."""
+    return ForceChecker(
+        gripper,
+        disturbance_gravities(params["gravity"], params["disturbance_tilt_deg"]),
+        params["solver_max_iter"],
+        params["solver_time_limit_s"],
+        params["screen"],
+    )
+
+
 def _label_all(instances, objects_table, objects_dir, clouds, gripper, params, seed, progress, *, force_aware):
     p = {**DEFAULT_PARAMS, **(params or {})}
     unknown = set(p) - set(DEFAULT_PARAMS)
     if unknown:
         raise ValueError(f"unknown grasp label parameters: {sorted(unknown)}")
-    checker = ForceChecker(
-        gripper,
-        disturbance_gravities(p["gravity"], p["disturbance_tilt_deg"]),
-        p["solver_max_iter"],
-        p["solver_time_limit_s"],
-        p["screen"],
-    )
+    checker = force_checker(gripper, p)
     objects = {r["object_id"]: r for r in objects_table.to_pylist()}
     cloud_of = cloud_arrays(clouds)
     by_object: dict[str, list[dict]] = {}

@@ -24,12 +24,14 @@ META_KEY = "phygrasp"
 @dataclass(frozen=True)
 class TrainedModels:
     """What a trained PhyGrasp predicts with: the bridge network's folder, the vision models' folder
-    (None: the config's official checkpoints) and a language-features file of its training, whose
-    metadata name the LM, layer and pooling (None: the configured ones)."""
+    (None: the config's official checkpoints), a language-features file of its training, whose
+    metadata name the LM, layer and pooling (None: the configured ones), and its force head's
+    folder (None: no head, grasps close at the gripper's fixed force)."""
 
     model: Path
     vision: Path | None
     language: Path | None
+    force_head: Path | None = None
 
 
 def _atomic_write_text(path: Path, text: str) -> None:

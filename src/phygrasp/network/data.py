@@ -60,7 +60,7 @@ class BridgeData:
     local_feat: np.ndarray  # (O, P, D_loc) float16
     xyz: np.ndarray  # (O, P, 3) float32, metres, object frame
     normals: np.ndarray  # (O, P, 3) float32, outward unit normals
-    affordance: np.ndarray  # (N, P) float32 in [0, 1]
+    affordance: np.ndarray  # (N, P) float32 in [0, 1]; (N, 0) for positives-only data
     pos_pairs: np.ndarray  # (M_pos, 2) int64 cloud indices
     pos_offsets: np.ndarray  # (N+1,) int64: instance k's positives are pos_pairs[o[k]:o[k+1]]
     neg_pairs: np.ndarray  # (M_neg, 2) int64
@@ -193,12 +193,19 @@ class BridgeData:
         lang = _rows(language.take(np.array([l_pos[i] for i in ids], np.int64)).column("feature"), n, np.float32)
         sp = splits.take(np.array([s_pos[i] for i in ids], np.int64))
         pos_pairs, pos_off = _ragged(grasps.column("pos_index"), np.int64, 2)
-        neg_pairs, neg_off = _ragged(grasps.column("neg_index"), np.int64, 2)
         from phygrasp.schemas import GRASP_REASONS
 
-        code = {r: k for k, r in enumerate(GRASP_REASONS)}
-        reasons = grasps.column("neg_reason").combine_chunks().flatten().to_pylist()
-        neg_reason = np.array([code[r] for r in reasons], np.int16)
+        if "neg_index" in grasps.column_names:
+            neg_pairs, neg_off = _ragged(grasps.column("neg_index"), np.int64, 2)
+            code = {r: k for k, r in enumerate(GRASP_REASONS)}
+            reasons = grasps.column("neg_reason").combine_chunks().flatten().to_pylist()
+            neg_reason = np.array([code[r] for r in reasons], np.int16)
+        else:  # positives only (FORCE_GRASPS: the force head trains on them alone)
+            neg_pairs, neg_off, neg_reason = (
+                np.zeros((0, 2), np.int64),
+                np.zeros(n + 1, np.int64),
+                np.zeros(0, np.int16),
+            )
         return cls(
             instance_ids=ids,
             object_ids=objects,
@@ -211,7 +218,11 @@ class BridgeData:
             local_feat=local_feat,
             xyz=xyz,
             normals=normals,
-            affordance=_rows(grasps.column("affordance"), n, np.float32),
+            affordance=(
+                _rows(grasps.column("affordance"), n, np.float32)
+                if "affordance" in grasps.column_names
+                else np.zeros((n, 0), np.float32)
+            ),
             pos_pairs=pos_pairs,
             pos_offsets=pos_off,
             neg_pairs=neg_pairs,

@@ -30,7 +30,7 @@ import numpy as np
 import torch
 
 from phygrasp.allocator import retain_freed_memory
-from phygrasp.config import defaults
+from phygrasp.config import NETWORK_WORKFLOW_KEYS, defaults
 from phygrasp.determinism import DeterministicTorch
 from phygrasp.metrics import affordance_metrics_batch
 from phygrasp.network.checkpoint import load_checkpoint, optimizer_tensors, restore_optimizer, save_checkpoint
@@ -44,9 +44,8 @@ log = logging.getLogger(__name__)
 
 ARCH_KEYS = ("hidden", "code", "fused", "local_width", "embedding")
 LOSS_NAMES = ("L_g", "L_emb", "L_match")
-# the network section's training keys (the schema documents each; variants, device and the
-# scaling curve are the workflow's)
-DEFAULTS = {k: v for k, v in defaults("network").items() if k not in ("variants", "device", "scaling")}
+# the network section's training keys (the schema documents each)
+DEFAULTS = {k: v for k, v in defaults("network").items() if k not in NETWORK_WORKFLOW_KEYS}
 
 
 def resolve_cfg(cfg: dict | None) -> dict:

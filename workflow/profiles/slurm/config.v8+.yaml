@@ -97,6 +97,10 @@ set-resources:
     mem_mb: 4096
     runtime: 120
     cpus_per_task: 1
+  extract_language_force_only:  # the same model on the instances only another squeeze holds
+    mem_mb: 4096
+    runtime: 120
+    cpus_per_task: 1
   encode_neutral_sentence:
     mem_mb: 4096
     runtime: 30
@@ -197,6 +201,18 @@ set-resources:
   simulate_force:
     mem_mb: 4096
     runtime: 60
+    cpus_per_task: 1
+  train_force_head:          # a small MLP over the frozen bridge network's features
+    mem_mb: 4096
+    runtime: 60
+    cpus_per_task: 1
+  rank_force_learned:
+    mem_mb: 4096
+    runtime: 30
+    cpus_per_task: 1
+  label_force_pairs:
+    mem_mb: 2048
+    runtime: 30
     cpus_per_task: 1
   make_force_table:
     mem_mb: 2048
