@@ -134,7 +134,8 @@ def write_summary(
         ),
         "table5_force": (
             "Table V: a fixed grip force against a force set per pair, on the force-labelled unseen test "
-            "instances (top-1, the same pair in every row)",
+            "instances (top-1; the force_* and *_force_shared rows grasp by one shared pair, a variant's "
+            "*_fixed and *_force rows by its own)",
             "force",
         ),
     }
