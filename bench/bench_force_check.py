@@ -5,9 +5,12 @@ materials (the pipeline's own generator, reader and material sampler), in one ru
   (b) one cvxpy problem built and solved per pair, as the authors did (a random subset, timed
       and extrapolated to pairs/s; agreement reported on that subset)
   (c) ours with one thread (threadpoolctl limits BLAS/OpenMP pools to 1)
+  (d) ours, force-aware (issue 38): the check, then which candidates hold at some squeeze up to
+      max_force and the squeeze interval of every one that does (docs/force-model.md §5.1-5.2)
 
 plus ours without screens (every SOCP solved) as a cross-check, and end-to-end labelling time
-per instance (single thread) projected to the paper's 193,856 instances.
+per instance (single thread), with and without the force-aware labels, projected to the paper's
+193,856 instances.
 
     .venv/bin/python bench/bench_force_check.py [--pairs 6000] [--cvxpy-n 300] [--per-category 2] [--configs 3]
 """
@@ -30,9 +33,10 @@ from test_grasps_helpers import CvxpyForceCheck  # noqa: E402
 
 from phygrasp.grasps import DEFAULT_PARAMS, label_instances, sample_clouds  # noqa: E402
 from phygrasp.grasps.candidates import CODE, PENDING, sample_candidates  # noqa: E402
+from phygrasp.grasps.force_aware import admissible, fill_intervals  # noqa: E402
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities  # noqa: E402
 from phygrasp.grasps.geometry import PartUnion  # noqa: E402
-from phygrasp.grasps.labels import STAGE  # noqa: E402
+from phygrasp.grasps.labels import STAGE, label_instances_force_aware  # noqa: E402
 from phygrasp.gripper import Gripper  # noqa: E402
 from phygrasp.materials import load_materials, sample_instances  # noqa: E402
 from phygrasp.objects import load_parts  # noqa: E402
@@ -97,6 +101,19 @@ def run_ours(groups, checker):
     return time.perf_counter() - t0, np.concatenate(codes), solves
 
 
+def run_force_aware(groups, checker):
+    """(seconds, admissible candidates) for all groups: the check, the admissible set and every
+    admissible candidate's interval (labelling solves only a kept subset's: an upper bound)."""
+    t0 = time.perf_counter()
+    n_admissible = 0
+    for g in groups:
+        r = checker.check(*g["args"], g["mass"], g["com"], margins=False)
+        adm = admissible(checker, r)
+        fill_intervals(checker, r, adm, np.arange(len(adm.index)))
+        n_admissible += len(adm.index)
+    return time.perf_counter() - t0, n_admissible
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=6000)
@@ -118,6 +135,7 @@ def main() -> None:
         with threadpool_limits(limits=1):
             t_c, codes_c, _ = run_ours(groups, ForceChecker(gripper, grav))
         t_full, codes_full, solves_full = run_ours(groups, ForceChecker(gripper, grav, screen=False))
+        t_d, n_admissible = run_force_aware(groups, ForceChecker(gripper, grav))
 
         flat = [(g, j) for g in groups for j in range(len(g["args"][0]))]
         pick = np.sort(np.random.default_rng(SEED).choice(len(flat), size=min(args.cvxpy_n, len(flat)), replace=False))
@@ -149,6 +167,7 @@ def main() -> None:
         clouds = sample_clouds(objects, objects_dir, 2048, SEED)
         with threadpool_limits(limits=1):
             _, _, s = label_instances(instances, objects, objects_dir, clouds, gripper, {}, SEED)
+            *_, s_force = label_instances_force_aware(instances, objects, objects_dir, clouds, gripper, {}, SEED)
 
     feas = codes == CODE["feasible"]
     rate_a, rate_b, rate_c = n / t_a, len(pick) / t_b, n / t_c
@@ -162,15 +181,25 @@ def main() -> None:
         f"{'    ours without screens (every SOCP)':<44}{n:>7}{t_full:>9.3f}{n / t_full:>10.0f}  {np.mean((codes_full == CODE['feasible']) == feas):.4f} with (a) ({solves_full} solves)"
     )
     print(
-        f"ratio (a)/(b) = {rate_a / rate_b:.0f}x   (c)/(b) = {rate_c / rate_b:.0f}x   feasible share {feas.mean():.3f}"
+        f"{'(d) ours, force-aware (+ every interval)':<44}{n:>7}{t_d:>9.3f}{n / t_d:>10.0f}  -  ({n_admissible} admissible)"
+    )
+    print(
+        f"ratio (a)/(b) = {rate_a / rate_b:.0f}x   (c)/(b) = {rate_c / rate_b:.0f}x   (d)/(b) = {n / t_d / rate_b:.0f}x   "
+        f"feasible share {feas.mean():.3f}"
     )
     per = s["wall_time_s"] / s["n_instances"]
     print(
         f"labelling, 1 thread: {s['n_instances']} instances x {DEFAULT_PARAMS['n_samples']} samples in {s['wall_time_s']:.1f} s = {per:.3f} s/instance "
         f"({s['n_solves'] / s['n_instances']:.0f} solves, solver {s['solve_time_s'] / s['n_instances']:.3f} s); labelled {s['n_labelled']}, rejected {s['n_rejected']} {s['reject_reasons']}"
     )
+    per_force = s_force["wall_time_s"] / s_force["n_instances"]
     print(
-        f"projected: {PAPER_INSTANCES} instances x {per:.3f} s = {PAPER_INSTANCES * per / 3600:.2f} core-hours (target <= 8)"
+        f"labelling with the force-aware labels, 1 thread: {per_force:.3f} s/instance (x{per_force / per:.2f}); "
+        f"force-labelled {s_force['n_force_labelled']}, of them {s_force['n_force_only']} only at another force"
+    )
+    print(
+        f"projected: {PAPER_INSTANCES} instances x {per:.3f} s = {PAPER_INSTANCES * per / 3600:.2f} core-hours "
+        f"(target <= 8); with the force-aware labels {PAPER_INSTANCES * per_force / 3600:.2f}"
     )
     print("candidate codes:", {k: v for k, v in s["reason_counts"].items() if v})
 
