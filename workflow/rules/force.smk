@@ -101,13 +101,6 @@ rule label_force_pairs:
         "../scripts/label_force_pairs.py"
 
 
-def force_pairs(wildcards):
-    """A Table V method's pairs: one file for a learned row, the shard's for the rest."""
-    if wildcards.force_method in LEARNED_FORCE:
-        return f"results/force/learned/{wildcards.force_method}.parquet"
-    return f"results/force/methods/{wildcards.force_method}/shard-{wildcards.shard}.parquet"
-
-
 rule make_force_test_set:
     input:
         force=shard_paths("results/grasps/force/shard-{shard}.parquet"),
@@ -154,7 +147,12 @@ rule rank_force_methods:
 use rule simulate_grasps as simulate_force with:
     input:
         **SIM_SHARD_DATA,
-        pairs=force_pairs,
+        # a learned row's pairs are one file, the other rows' the shard's
+        pairs=lambda w: (
+            f"results/force/learned/{w.force_method}.parquet"
+            if w.force_method in LEARNED_FORCE
+            else f"results/force/methods/{w.force_method}/shard-{w.shard}.parquet"
+        ),
     output:
         "results/force/sim/{force_method}/shard-{shard}.parquet",
     log:
