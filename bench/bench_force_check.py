@@ -7,6 +7,8 @@ materials (the pipeline's own generator, reader and material sampler), in one ru
   (c) ours with one thread (threadpoolctl limits BLAS/OpenMP pools to 1)
   (d) ours, force-aware (issue 38): the check, then which candidates hold at some squeeze up to
       max_force and the squeeze interval of every one that does (docs/force-model.md §5.1-5.2)
+  (e) as (d), but the intervals of a random subset of up to max_pairs admissible candidates per
+      instance only, as labelling keeps them: what the force-aware labels cost per candidate
 
 plus ours without screens (every SOCP solved) as a cross-check, and end-to-end labelling time
 per instance (single thread), with and without the force-aware labels, projected to the paper's
@@ -114,6 +116,21 @@ def run_force_aware(groups, checker):
     return time.perf_counter() - t0, n_admissible
 
 
+def run_force_aware_labelling(groups, checker, n_keep: int):
+    """(seconds, admissible candidates) as labelling pays for them: the check, the admissible set
+    and the interval of a random subset of up to ``n_keep`` (``max_pairs``) admissible candidates."""
+    rng = np.random.default_rng(SEED)
+    t0 = time.perf_counter()
+    n_admissible = 0
+    for g in groups:
+        r = checker.check(*g["args"], g["mass"], g["com"], margins=False)
+        adm = admissible(checker, r)
+        keep = rng.permutation(len(adm.index))[:n_keep]
+        fill_intervals(checker, r, adm, np.sort(keep))
+        n_admissible += len(adm.index)
+    return time.perf_counter() - t0, n_admissible
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=6000)
@@ -136,6 +153,7 @@ def main() -> None:
             t_c, codes_c, _ = run_ours(groups, ForceChecker(gripper, grav))
         t_full, codes_full, solves_full = run_ours(groups, ForceChecker(gripper, grav, screen=False))
         t_d, n_admissible = run_force_aware(groups, ForceChecker(gripper, grav))
+        t_e, _ = run_force_aware_labelling(groups, ForceChecker(gripper, grav), DEFAULT_PARAMS["max_pairs"])
 
         flat = [(g, j) for g in groups for j in range(len(g["args"][0]))]
         pick = np.sort(np.random.default_rng(SEED).choice(len(flat), size=min(args.cvxpy_n, len(flat)), replace=False))
@@ -184,7 +202,10 @@ def main() -> None:
         f"{'(d) ours, force-aware (+ every interval)':<44}{n:>7}{t_d:>9.3f}{n / t_d:>10.0f}  -  ({n_admissible} admissible)"
     )
     print(
-        f"ratio (a)/(b) = {rate_a / rate_b:.0f}x   (c)/(b) = {rate_c / rate_b:.0f}x   (d)/(b) = {n / t_d / rate_b:.0f}x   "
+        f"{'(e) ours, force-aware as labelling (+ kept)':<44}{n:>7}{t_e:>9.3f}{n / t_e:>10.0f}  -  (intervals of up to {DEFAULT_PARAMS['max_pairs']} per instance)"
+    )
+    print(
+        f"ratio (a)/(b) = {rate_a / rate_b:.0f}x   (c)/(b) = {rate_c / rate_b:.0f}x   (d)/(b) = {n / t_d / rate_b:.0f}x   (e)/(b) = {n / t_e / rate_b:.0f}x   "
         f"feasible share {feas.mean():.3f}"
     )
     per = s["wall_time_s"] / s["n_instances"]

@@ -67,7 +67,10 @@ def force_check() -> dict:
         "ours": number(r"\(a\) ours: screens.*?\s+\d+\s+[\d.]+\s+([\d.]+)", out),
         "ours_1t": number(r"\(c\) ours, 1 thread\s+\d+\s+[\d.]+\s+([\d.]+)", out),
         "cvxpy": number(r"\(b\) cvxpy, one problem per pair\s+\d+\s+[\d.]+\s+([\d.]+)", out),
+        "force_aware": number(r"\(d\) ours, force-aware \(\+ every interval\)\s+\d+\s+[\d.]+\s+([\d.]+)", out),
+        "force_aware_kept": number(r"\(e\) ours, force-aware as labelling \(\+ kept\)\s+\d+\s+[\d.]+\s+([\d.]+)", out),
         "s_per_instance": number(r"= ([\d.]+) s/instance", out),
+        "s_per_instance_force": number(r"force-aware labels, 1 thread: ([\d.]+) s/instance", out),
     }
 
 
@@ -224,7 +227,22 @@ def table(
             f"{m['fc']['ours_1t'] / m['fc']['cvxpy']:.0f}x the cvxpy path",
         ),
         ("labelling pairs/s, one cvxpy problem per pair", f"{m['fc']['cvxpy']:.1f}", "1x"),
+        (
+            "force-aware labelling pairs/s, as labelling keeps intervals (issue 38)",
+            f"{m['fc']['force_aware_kept']:.0f}",
+            f"{m['fc']['force_aware_kept'] / m['fc']['cvxpy']:.0f}x the cvxpy path (which decides at the grip force only)",
+        ),
+        (
+            "force-aware pairs/s, every admissible candidate's interval",
+            f"{m['fc']['force_aware']:.0f}",
+            f"{m['fc']['force_aware'] / m['fc']['cvxpy']:.0f}x the cvxpy path",
+        ),
         ("labelling s/instance, 1 thread (end to end)", f"{m['fc']['s_per_instance']:.3f}", ""),
+        (
+            "labelling s/instance with the force-aware labels, 1 thread",
+            f"{m['fc']['s_per_instance_force']:.3f}",
+            f"x{m['fc']['s_per_instance_force'] / m['fc']['s_per_instance']:.2f}",
+        ),
         ("simulation trials/s per core (warm hulls)", f"{m['sim']['warm']:.1f}", ""),
         ("simulation: cold convex decomposition s per object", f"{m['sim']['cold_s_per_object']:.1f}", ""),
         (f"vision extraction objects/s ({m['feat']['vision_threads']} threads)", f"{m['feat']['vision']:.1f}", ""),

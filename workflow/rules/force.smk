@@ -195,7 +195,7 @@ rule make_force_table:
     params:
         methods=TABLE5_METHODS,  # method-major, as input.trials
         shared_pair=SHARED_PAIR_METHODS,
-        variants=FORCE_HEADED,  # variant-major, as input.own_intervals
+        variants=FORCE_HEADED,
         title="Table V: a fixed grip force against a force set per pair, on the force-labelled test instances",
     script:
         "../scripts/make_force_table.py"

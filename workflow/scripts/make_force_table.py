@@ -1,3 +1,5 @@
+from pathlib import Path
+
 from phygrasp.evaluation.force_learned import OWN_PAIR, learned_force_methods
 from phygrasp.evaluation.force_table import force_table
 from phygrasp.evaluation.methods import read_method_trials
@@ -11,9 +13,8 @@ with job(smk, "make_force_table") as run:
     test = read_table(smk.input.test, FORCE_TEST)
     shared = read_tables(smk.input.intervals, FORCE_INTERVALS)  # of the pair the shared-pair rows grasp by
     intervals = {m: shared for m in smk.params.shared_pair}
-    own = iter(smk.input.own_intervals)  # variant-major: each variant's shards
-    for variant in smk.params.variants:  # its own pair: its fixed and force rows
-        table = read_tables([next(own) for _ in range(len(smk.input.intervals))], FORCE_INTERVALS)
+    for variant in smk.params.variants:  # its own pair (intervals/<variant>/shard-*): its fixed and force rows
+        table = read_tables([p for p in smk.input.own_intervals if Path(p).parent.name == variant], FORCE_INTERVALS)
         intervals |= dict.fromkeys(learned_force_methods([variant], OWN_PAIR), table)
     ours = force_table(read_method_trials(smk.input.trials, smk.params.methods), intervals, test)
     heavy, fragile = (sum(test.column(c).to_pylist()) for c in ("heavy", "fragile"))

@@ -63,24 +63,22 @@ def learned_force_pairs(
     data = replace(data, split=np.where(np.isin(data.instance_ids, list(test_ids)), "test", "unused"))
     predictions, _ = predict_pairs(bridge_dir, data, "test", inference, gripper, device=device)
     top1 = predictions.filter(pc.equal(predictions.column("rank"), 0))
-    row = {iid: k for k, iid in enumerate(data.instance_ids)}
-
-    def forces(ids, i, j):
-        index = np.array([row[iid] for iid in ids], np.int64)
-        return predict_forces(
-            bridge_dir, head_dir, data, index, np.asarray(i), np.asarray(j), gripper.max_force, device
-        )
-
-    own = from_predictions(top1)
-    own_force = forces(top1.column("instance_id").to_pylist(), top1.column("i"), top1.column("j"))
     tested = set(data.instance_ids[k] for k in data.indices("test"))
     shared_index = shared_index.filter(
         pa.array([iid in tested for iid in shared_index.column("instance_id").to_pylist()])
     )
     ij = {r["instance_id"]: (r["i"], r["j"]) for r in shared_index.select(["instance_id", "i", "j"]).to_pylist()}
     shared = shared.filter(pa.array([iid in ij for iid in shared.column("instance_id").to_pylist()], pa.bool_()))
-    ids = shared.column("instance_id").to_pylist()
-    shared_force = forces(ids, [ij[i][0] for i in ids], [ij[i][1] for i in ids]) if ids else np.zeros(0)
+    shared_ids = shared.column("instance_id").to_pylist()
+    # the own and the shared pairs in one call: the head and its bridge are loaded once
+    ids = top1.column("instance_id").to_pylist() + shared_ids
+    i = top1.column("i").to_pylist() + [ij[iid][0] for iid in shared_ids]
+    j = top1.column("j").to_pylist() + [ij[iid][1] for iid in shared_ids]
+    row = {iid: k for k, iid in enumerate(data.instance_ids)}
+    index = np.array([row[iid] for iid in ids], np.int64)
+    force = predict_forces(bridge_dir, head_dir, data, index, np.array(i), np.array(j), gripper.max_force, device)
+    own = from_predictions(top1)
+    own_force, shared_force = force[: top1.num_rows], force[top1.num_rows :]
     return {
         f"{variant}_fixed": _with_force(own, gripper.grip_force),
         f"{variant}_force": _with_force(own, own_force),

@@ -46,7 +46,7 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from phygrasp.grasps.candidates import CODE, antipodal, tangent_basis
+from phygrasp.grasps.candidates import CODE, PENDING, antipodal, tangent_basis
 from phygrasp.gripper import Gripper
 
 _S = clarabel.SolverStatus
@@ -351,6 +351,16 @@ class ForceChecker:
             x = np.asarray(sol.x)
             return 0, x[0], x[1:]
         return (1 if sol.status in INFEASIBLE else 2), np.nan, None
+
+    def check_candidates(self, cand, friction, fmax, mass: float, com) -> tuple[np.ndarray, ForceResult]:
+        """Force-check the candidates of ``cand`` (``candidates.Candidates``) that passed every
+        geometric test, with the per-part ``friction`` and ``fmax`` (P,), without margins.
+        Returns their indices into ``cand`` (M,) and the result."""
+        pend = np.flatnonzero(cand.code == PENDING)
+        parts = np.stack([cand.part1[pend], cand.part2[pend]], axis=1).astype(np.int64)
+        fields = (cand.p1, cand.n1, cand.p2, cand.n2, cand.axis)
+        res = self.check(*(a[pend] for a in fields), friction[parts], fmax[parts], mass, com, margins=False)
+        return pend, res
 
     def check(self, p1, n1, p2, n2, axis, mu, fmax, mass: float, com, margins: bool = True) -> ForceResult:
         """Force-check M antipodal candidates: contacts p1/p2 (M,3) with outward normals n1/n2,

@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 
 from phygrasp.config import defaults, stage_params
 from phygrasp.grasps.affordance import affordance_map
-from phygrasp.grasps.candidates import CODE, PENDING, sample_candidates
+from phygrasp.grasps.candidates import CODE, sample_candidates
 from phygrasp.grasps.force_aware import admissible, fill_intervals
 from phygrasp.grasps.forces import ForceChecker, disturbance_gravities
 from phygrasp.grasps.geometry import PartUnion
@@ -281,20 +281,7 @@ def label_instance(
     cand = sample_candidates(
         union, int(params["n_samples"]), friction, pref, gripper, rng, float(params["pad_fit_tolerance"])
     )
-    pend = np.flatnonzero(cand.code == PENDING)
-    parts = np.stack([cand.part1[pend], cand.part2[pend]], axis=1).astype(np.int64)
-    res = checker.check(
-        cand.p1[pend],
-        cand.n1[pend],
-        cand.p2[pend],
-        cand.n2[pend],
-        cand.axis[pend],
-        friction[parts],
-        fmax[parts],
-        mass,
-        com,
-        margins=False,
-    )
+    pend, res = checker.check_candidates(cand, friction, fmax, mass, com)
     n_keep = int(params["max_pairs"])
     pos = np.zeros(0, dtype=np.int64)
     while True:  # keep a random subset of the positives and solve their exact margins

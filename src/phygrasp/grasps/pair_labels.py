@@ -21,7 +21,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 from scipy.spatial import cKDTree
 
-from phygrasp.grasps.candidates import PENDING, trace_pairs
+from phygrasp.grasps.candidates import trace_pairs
 from phygrasp.grasps.force_aware import admissible, fill_intervals
 from phygrasp.grasps.forces import ForceChecker
 from phygrasp.grasps.geometry import PartUnion
@@ -48,22 +48,9 @@ def pair_intervals(
     cand = trace_pairs(
         union, p1[ok], normals[k].astype(np.float64), part[k].astype(np.int16), v, friction, gripper, pad_tolerance
     )
-    pend = np.flatnonzero(cand.code == PENDING)
+    pend, res = checker.check_candidates(cand, friction, fmax, float(inst["mass"]), np.asarray(inst["com"], np.float64))
     if not len(pend):
         return s_min, end
-    parts = np.stack([cand.part1[pend], cand.part2[pend]], axis=1).astype(np.int64)
-    res = checker.check(
-        cand.p1[pend],
-        cand.n1[pend],
-        cand.p2[pend],
-        cand.n2[pend],
-        cand.axis[pend],
-        friction[parts],
-        fmax[parts],
-        float(inst["mass"]),
-        np.asarray(inst["com"], np.float64),
-        margins=False,
-    )
     adm = admissible(checker, res)
     trusted = fill_intervals(checker, res, adm, np.arange(len(adm.index)))
     at = ok[pend[adm.index[trusted]]]
