@@ -3,7 +3,8 @@
 # (Debian 12: slurm-wlm 22.05, slurmdbd, munge, mariadb-server), with accounting through slurmdbd
 # so that `sacct` answers (the official Snakemake executor plugin polls job states with it).
 # Run as root. Idempotent: installs what is missing, (re)writes its configs (never one it did not
-# write), starts each daemon unless it already runs, and returns when `sinfo` shows the node idle.
+# write), starts each daemon unless it already runs, cancels any job an earlier, killed run left
+# queued, and returns when `sinfo` shows the node idle.
 # The daemons are started by hand, since the packages' service scripts do not start them in a
 # container without systemd.
 #
@@ -185,6 +186,13 @@ fi
 install_packages
 write_configs
 start_daemons
+# jobs of an earlier run that was killed (its workflow and folders gone) would hold the node for
+# good: this cluster is the script's own throwaway, so they are cancelled
+mapfile -t leftover < <(squeue -h -o %i)
+if ((${#leftover[@]})); then
+    say "cancelling ${#leftover[@]} job(s) left by an earlier run"
+    scancel "${leftover[@]}"
+fi
 if ! wait_for 30 "node $NODE" node_idle; then
     scontrol update nodename="$NODE" state=resume 2>/dev/null || true   # down after an unclean stop
     wait_for 60 "node $NODE" node_idle || { sinfo -N -l >&2; exit 1; }
