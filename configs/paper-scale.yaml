@@ -8,7 +8,7 @@
 #
 # 256 shards of ~112 objects and ~1,118 sampled instances each (the default config's 4 shards hold
 # 51 objects and 2,448 instances each), so the Slurm profile's fixed per-rule resources, sized for
-# both, hold at either scale, and the DAG grows with shards (about 20 jobs per shard), not with
+# both, hold at either scale, and the DAG grows with shards (about 60 jobs per shard), not with
 # objects.
 shards: 256
 
@@ -46,3 +46,11 @@ features:
 
 network:
   epochs: 40               # the authors' (config.yaml sets 14 for its 5,729 training instances)
+
+evaluation:
+  challenge:
+    # Table IV-sim's twins come from a seeded subset of the ~8,500 test objects: all of them would
+    # make ~1.4 million challenge instances (3 patterns x 28 twin pairs each), seven times the
+    # labelled dataset. 100 objects give 2.4x the twins of the default run's 41 test objects
+    # (intervals about 1.6x narrower)
+    max_objects: 100

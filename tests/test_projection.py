@@ -21,6 +21,7 @@ RUN = Units(
     epochs=40,
     cgn_objects=20,
     pretrain_objects=75,
+    challenge_objects=80,
 )
 
 
@@ -52,6 +53,7 @@ def test_work_scales_with_the_rules_unit_and_start_up_with_the_jobs():
         epochs=20,
         cgn_objects=20,
         pretrain_objects=150,
+        challenge_objects=100,
     )
     out = project(jobs, RUN, target, {"label_grasps": 8, "summarise_results": 1, "train_bridge": 1}).set_index("rule")
     startup = 5.0  # the cheapest job
@@ -90,6 +92,7 @@ def test_run_units_count_the_runs_tables(tmp_path):
         2,
     )
     assert units.cgn_objects == 2 and units.epochs == cfg["network"]["epochs"]
+    assert units.challenge_objects == 2  # config.yaml: every test object
     assert units.pretrain_objects == pytest.approx(4 * cfg["language"]["split"]["train"])  # config.yaml: no cap
 
 
@@ -98,7 +101,8 @@ def test_paper_scale_units_are_the_papers():
 
     cfg = yaml.safe_load((REPO / "config.yaml").read_text())
     update_config(cfg, yaml.safe_load((REPO / "configs" / "paper-scale.yaml").read_text()))
-    target = target_units(validate(cfg), RUN)
+    cfg = validate(cfg)
+    target = target_units(cfg, RUN)
     assert (target.objects, target.instances) == (28_611, 286_110)
     assert target.labelled == pytest.approx(0.7 * 286_110)  # the run's label yield
     assert target.train == pytest.approx(target.labelled * 0.8968306)
@@ -108,6 +112,9 @@ def test_paper_scale_units_are_the_papers():
     # the encoders pretrain on a fixed-size set, as the paper's (ShapeNetPart's training shapes)
     assert target.pretrain_objects == 12_137 < 28_611 * 0.8968306
     assert RULE_UNITS["pretrain_vision"] == "pretrain_objects"
+    # the challenge set draws its twins from a capped subset of the test objects
+    assert target.challenge_objects == cfg["evaluation"]["challenge"]["max_objects"] < target.test_objects
+    assert RULE_UNITS["simulate_challenge"] == "challenge_objects"
 
 
 def test_a_variant_rule_scales_with_the_work_of_the_rule_it_repeats():

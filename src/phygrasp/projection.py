@@ -74,7 +74,7 @@ RULE_UNITS = {
     "pretrain_vision": "pretrain_objects",  # the training objects, up to features.vision.max_pretrain_objects
     "decompose_objects": "test_objects",  # only objects with a test instance are decomposed
     "rank_contact_graspnet": "cgn_objects",  # a seeded subset of the test objects
-    # the challenge set: a fixed number of twins per test object (evaluation.challenge)
+    # the challenge set: a fixed number of twins per test object, up to evaluation.challenge.max_objects
     **dict.fromkeys(
         [
             "make_challenge_instances",
@@ -90,7 +90,7 @@ RULE_UNITS = {
             "simulate_challenge",
             "make_challenge_table",
         ],
-        "test_objects",
+        "challenge_objects",
     ),
     "rank_contact_graspnet_challenge": "cgn_objects",
     # Table V: the force-labelled instances of the test objects, at most so many per object
@@ -121,6 +121,7 @@ class Units:
     epochs: int
     cgn_objects: float
     pretrain_objects: float
+    challenge_objects: float
 
     @property
     def train_epochs(self) -> float:
@@ -138,6 +139,11 @@ def _rows(paths) -> int:
 
 def _cgn_objects(cfg: dict, test_objects: float) -> float:
     cap = cfg["evaluation"]["contact_graspnet"]["max_objects"]
+    return test_objects if cap is None else min(cap, test_objects)
+
+
+def _challenge_objects(cfg: dict, test_objects: float) -> float:
+    cap = cfg["evaluation"]["challenge"]["max_objects"]
     return test_objects if cap is None else min(cap, test_objects)
 
 
@@ -167,6 +173,7 @@ def run_units(results, cfg: dict) -> Units:
         epochs=cfg["network"]["epochs"],
         cgn_objects=_cgn_objects(cfg, test_objects),
         pretrain_objects=_pretrain_objects(cfg, objects),
+        challenge_objects=_challenge_objects(cfg, test_objects),
     )
 
 
@@ -193,6 +200,7 @@ def target_units(cfg: dict, run: Units) -> Units:
         epochs=cfg["network"]["epochs"],
         cgn_objects=_cgn_objects(cfg, test_objects),
         pretrain_objects=_pretrain_objects(cfg, objects),
+        challenge_objects=_challenge_objects(cfg, test_objects),
     )
 
 

@@ -21,6 +21,7 @@ rule make_challenge_instances:
         table=MAT["table"],
         names=MAT["names"],
         twins_per_object=CHALLENGE["twins_per_object"],
+        max_objects=CHALLENGE["max_objects"],
         grip_force=config["gripper"]["grip_force"],
         force_base=MAT["fragility_force_base"],
         seed=config["seed"],

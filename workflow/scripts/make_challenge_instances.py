@@ -1,3 +1,4 @@
+from phygrasp.evaluation import evaluation_ids
 from phygrasp.materials import load_materials
 from phygrasp.materials.challenge import challenge_instances
 from phygrasp.schemas import INSTANCES, OBJECTS, SPLITS, read_table, read_tables, write_table
@@ -6,8 +7,10 @@ from phygrasp.workflow import job
 smk = snakemake  # noqa: F821
 with job(smk, "make_challenge_instances") as run:
     p = smk.params
-    splits = read_table(smk.input.splits, SPLITS, ["object_id", "split"]).to_pandas()
-    test_objects = sorted(set(splits.object_id[splits.split == "test"]))  # no learner saw them
+    # the test objects (no learner saw them), or a seeded subset of them
+    splits = read_table(smk.input.splits, SPLITS, ["instance_id", "object_id", "split"])
+    owner = dict(zip(splits.column("instance_id").to_pylist(), splits.column("object_id").to_pylist()))
+    test_objects = sorted({owner[iid] for iid in evaluation_ids(splits, p.max_objects, p.seed)})
     objects = read_tables([smk.input.objects], OBJECTS, keep_ids=test_objects)
     instances = challenge_instances(
         objects, load_materials(p.table, p.names), p.twins_per_object, p.grip_force, p.seed, p.force_base
