@@ -472,3 +472,21 @@ def test_simulated_objects_are_the_objects_with_a_test_or_validation_instance():
     )
     assert simulated_object_ids(splits) == {"a", "b"}  # test and validation objects, never training-only ones
     assert {i.split(":")[0] for i in evaluation_ids(splits, None, 0)} <= simulated_object_ids(splits)
+
+
+def test_a_capped_evaluation_set_is_whole_objects_and_grows_by_adding_objects():
+    # Contact-GraspNet's subset and the challenge set's (evaluation.challenge.max_objects) are
+    # prefixes of one seeded order: the smaller cap's objects are always inside the larger's
+    import pyarrow as pa
+
+    from phygrasp.evaluation import evaluation_ids
+
+    objects = [f"o{k:02d}" for k in range(30)]
+    ids = [f"{o}:{c}" for o in objects for c in range(3)]
+    splits = pa.table({"instance_id": ids, "object_id": [i.split(":")[0] for i in ids], "split": ["test"] * len(ids)})
+    chosen = {k: evaluation_ids(splits, k, 7) for k in (1, 5, 12, 30, None)}
+    for k in (1, 5, 12):
+        owners = {i.split(":")[0] for i in chosen[k]}
+        assert len(owners) == k and len(chosen[k]) == 3 * k  # every instance of each chosen object
+    assert set(chosen[1]) < set(chosen[5]) < set(chosen[12]) < set(chosen[30]) == set(chosen[None]) == set(ids)
+    assert chosen[5] != evaluation_ids(splits, 5, 8)  # the seed draws the order
