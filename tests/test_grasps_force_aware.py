@@ -112,5 +112,8 @@ def test_force_aware_labels_add_the_heavy_and_the_fragile_and_leave_the_fixed_fo
         lo, hi = np.array(r["pos_squeeze_min"]), np.array(r["pos_squeeze_max"])
         assert len(lo) == len(r["pos_p1"]) == min(30, r["n_admissible"]) and np.all(lo <= hi * (1 + 1e-5))
         assert np.all(hi <= 70.0)
+        # the negatives: up to 30 of the candidates that hold at no squeeze, none of them a positive
+        assert len(r["neg_p1"]) == len(r["neg_index"]) <= 30
+        assert not {tuple(p) for p in r["neg_p1"]} & {tuple(p) for p in r["pos_p1"]}
     assert np.all(np.array(heavy["pos_squeeze_min"]) > 20.0)  # its 1 kN limit is not the question: the squeeze is
     assert np.all(np.array(fragile["pos_squeeze_max"]) < 20.0)  # crushed at the grip force, held below it

@@ -1,5 +1,6 @@
 """The interval of a given pair (phygrasp.grasps.pair_labels): a labelled force-aware positive gets
-its label's interval back, a pair whose closing line leaves the box elsewhere gets none, and
+its label's interval back, a labelled negative and a pair whose closing line leaves the box
+elsewhere get none, and
 label_pairs writes one row per instance's top-1 pair."""
 
 import numpy as np
@@ -15,13 +16,14 @@ from phygrasp.objects import load_parts
 from phygrasp.schemas import FORCE_INTERVALS
 
 
-def test_a_labelled_positive_gets_its_interval_back_and_a_pair_on_one_face_none(boxes):  # noqa: F811
+def test_a_labelled_positive_gets_its_interval_back_and_a_negative_or_a_pair_on_one_face_none(boxes):  # noqa: F811
     instances, objects, root, clouds = boxes
     _, _, force, _ = label_instances_force_aware(*boxes, Gripper(), PARAMS, seed=3)
     union = PartUnion(load_parts(root, objects.to_pylist()[0]))
     cloud = cloud_arrays(clouds)["box"]
     checker = force_checker(Gripper(), {**DEFAULT_PARAMS, **PARAMS})
     insts = {r["instance_id"]: r for r in instances.to_pylist()}
+    checked = []  # negatives traced again, per instance
     for row in force.to_pylist():
         p1, p2, n1 = (np.array(row[f"pos_{c}"]) for c in ("p1", "p2", "n1"))
         # the pair's first contact takes its nearest cloud point's normal: keep those on the same face
@@ -32,6 +34,16 @@ def test_a_labelled_positive_gets_its_interval_back_and_a_pair_on_one_face_none(
         lo, hi = pair_intervals(union, insts[row["instance_id"]], cloud, p1[same], p2[same], Gripper(), checker, 5e-4)
         np.testing.assert_allclose(lo, np.array(row["pos_squeeze_min"])[same], rtol=1e-4)
         np.testing.assert_allclose(hi, np.array(row["pos_squeeze_max"])[same], rtol=1e-4)
+        # a kept negative holds at no squeeze up to max_force: traced again, it gets no interval
+        q1, q2, m1 = (np.array(row[f"neg_{c}"]).reshape(-1, 3) for c in ("p1", "p2", "n1"))
+        near = cloud[1][[np.argmin(np.linalg.norm(cloud[0] - p, axis=1)) for p in q1]]
+        on_face = np.einsum("ij,ij->i", near, m1) > 0.999
+        checked.append(int(on_face.sum()))
+        lo, _ = pair_intervals(
+            union, insts[row["instance_id"]], cloud, q1[on_face], q2[on_face], Gripper(), checker, 5e-4
+        )
+        assert np.isnan(lo).all()
+    assert sum(checked) >= 5
     top = cloud[0][np.argmax(cloud[0][:, 2])]  # two points of the top face: the line never enters the box
     lo, hi = pair_intervals(
         union, insts["box:0"], cloud, top[None], (top + [0.01, 0, 0])[None], Gripper(), checker, 5e-4

@@ -164,13 +164,16 @@ GRASPS = _schema(
 # force-aware labels (docs/force-model.md §5.2): the positives at SOME squeeze up to gripper.max_force
 FORCE_GRASPS = _schema(
     "force_grasps",
-    1,
+    2,
     [
         pa.field("instance_id", pa.string(), nullable=False),
         pa.field("object_id", pa.string(), nullable=False),
         *_pair_fields("pos"),  # a random subset of up to max_pairs of the admissible candidates
         pa.field("pos_squeeze_min", pa.list_(pa.float32()), nullable=False),  # N, s* of each
         pa.field("pos_squeeze_max", pa.list_(pa.float32()), nullable=False),  # N, min(s_max, max_force)
+        # a random subset of up to max_pairs of the force-checked candidates that hold at no squeeze
+        # up to max_force (every reached candidate that is not admissible; solver failures left out)
+        *_pair_fields("neg"),
         pa.field("n_admissible", pa.int32(), nullable=False),  # candidates that hold at some squeeze <= max_force
         pa.field("n_at_grip", pa.int32(), nullable=False),  # of them, those that hold at the grip force
         pa.field("n_crushed_at_grip", pa.int32(), nullable=False),  # of them, those that hold only below it

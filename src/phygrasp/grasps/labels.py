@@ -49,6 +49,7 @@ from phygrasp.schemas import CLOUDS, FORCE_GRASPS, GRASP_REASONS, GRASPS, REJECT
 log = logging.getLogger(__name__)
 STAGE = "grasps"
 FORCE_STAGE = "force_grasps"  # the force-aware subset's random stream
+FORCE_NEG_STAGE = "force_grasps_neg"  # its negatives' stream, so the positives' draw is untouched
 
 # the labeller's params as the workflow passes them (config.stage_params: the grasps section's
 # labelling keys and gravity; the schema documents each key)
@@ -128,7 +129,8 @@ def label_instances_force_aware(
     """``label_instances`` and, from the same candidates and force check, the force-aware labels
     (FORCE_GRASPS, docs/force-model.md §5.2): every instance with at least ``min_positives``
     candidates that hold at some squeeze up to ``gripper.max_force``, its counts, and a random
-    subset of up to ``max_pairs`` of those positives with their squeeze intervals. The GRASPS and
+    subset of up to ``max_pairs`` of those positives with their squeeze intervals and of up to
+    ``max_pairs`` candidates that hold at no such squeeze (negatives). The GRASPS and
     REJECTS tables are ``label_instances``'s bit for bit but for the solve counts and times, which
     include the force-aware solves (the subset draws from a random stream of its own)."""
     return _label_all(instances, objects_table, objects_dir, clouds, gripper, params, seed, progress, force_aware=True)
@@ -358,12 +360,15 @@ def _force_row(inst, cand, pend, checker: ForceChecker, res, tree: cKDTree, para
         out[kept[~trusted]] = True
         kept = kept[trusted]
     kept = np.sort(kept)
+    held_by_none = np.setdiff1d(np.flatnonzero(res.code != CODE["solver_failure"]), adm.index)
+    neg = _subset(rng_for(seed, FORCE_NEG_STAGE, inst["instance_id"]), held_by_none, n_keep)
     return {
         "instance_id": inst["instance_id"],
         "object_id": inst["object_id"],
         **_pairs("pos", cand, pend[adm.index[kept]], tree),
         "pos_squeeze_min": adm.s_min[kept].astype(np.float32),
         "pos_squeeze_max": adm.end[kept].astype(np.float32),
+        **_pairs("neg", cand, pend[neg], tree),
         "n_admissible": len(adm.index),
         "n_at_grip": int(adm.at_grip.sum()),
         # admissible although F crushes a part: only a squeeze below F holds it (§5.2)
