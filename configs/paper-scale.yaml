@@ -48,6 +48,11 @@ network:
   epochs: 40               # the authors' (config.yaml sets 14 for its 5,729 training instances)
 
 evaluation:
+  force:
+    # Table V's instances likewise: every force-labelled instance of every test object (up to 16
+    # each) would be ~85,000, each tried once per row; 100 objects give about 2.4x the default
+    # run's 41 test objects' instances
+    max_objects: 100
   challenge:
     # Table IV-sim's twins come from a seeded subset of the ~8,500 test objects: all of them would
     # make ~1.4 million challenge instances (3 patterns x 28 twin pairs each), seven times the

@@ -37,6 +37,11 @@ def test_the_test_set_is_the_test_objects_force_labelled_instances_capped_per_ob
         k = int(iid.split(":")[1])
         assert r["heavy"] == (k == 0) and r["fragile"] == (k in (1, 3))
     assert force_test_set(force, splits, 10, seed=0).num_rows == 10
+    # evaluation.force.max_objects: every kept instance of a seeded subset of the test objects
+    one = force_test_set(force, splits, 3, seed=0, max_objects=1)
+    assert len(set(one.column("object_id").to_pylist())) == 1 and one.num_rows == 3
+    assert set(one.column("instance_id").to_pylist()) < set(test.column("instance_id").to_pylist())
+    assert force_test_set(force, splits, 3, seed=0, max_objects=2).equals(test)
 
 
 @pytest.fixture(scope="module")

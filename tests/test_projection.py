@@ -22,6 +22,7 @@ RUN = Units(
     cgn_objects=20,
     pretrain_objects=75,
     challenge_objects=80,
+    force_objects=80,
 )
 
 
@@ -54,6 +55,7 @@ def test_work_scales_with_the_rules_unit_and_start_up_with_the_jobs():
         cgn_objects=20,
         pretrain_objects=150,
         challenge_objects=100,
+        force_objects=100,
     )
     out = project(jobs, RUN, target, {"label_grasps": 8, "summarise_results": 1, "train_bridge": 1}).set_index("rule")
     startup = 5.0  # the cheapest job
@@ -92,7 +94,7 @@ def test_run_units_count_the_runs_tables(tmp_path):
         2,
     )
     assert units.cgn_objects == 2 and units.epochs == cfg["network"]["epochs"]
-    assert units.challenge_objects == 2  # config.yaml: every test object
+    assert units.challenge_objects == units.force_objects == 2  # config.yaml: every test object
     assert units.pretrain_objects == pytest.approx(4 * cfg["language"]["split"]["train"])  # config.yaml: no cap
 
 
@@ -112,9 +114,10 @@ def test_paper_scale_units_are_the_papers():
     # the encoders pretrain on a fixed-size set, as the paper's (ShapeNetPart's training shapes)
     assert target.pretrain_objects == 12_137 < 28_611 * 0.8968306
     assert RULE_UNITS["pretrain_vision"] == "pretrain_objects"
-    # the challenge set draws its twins from a capped subset of the test objects
+    # the challenge set and Table V draw from capped subsets of the test objects
     assert target.challenge_objects == cfg["evaluation"]["challenge"]["max_objects"] < target.test_objects
-    assert RULE_UNITS["simulate_challenge"] == "challenge_objects"
+    assert target.force_objects == cfg["evaluation"]["force"]["max_objects"] < target.test_objects
+    assert RULE_UNITS["simulate_challenge"] == "challenge_objects" and RULE_UNITS["simulate_force"] == "force_objects"
 
 
 def test_a_variant_rule_scales_with_the_work_of_the_rule_it_repeats():

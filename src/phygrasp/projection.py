@@ -93,7 +93,8 @@ RULE_UNITS = {
         "challenge_objects",
     ),
     "rank_contact_graspnet_challenge": "cgn_objects",
-    # Table V: the force-labelled instances of the test objects, at most so many per object
+    # Table V: the force-labelled instances of the test objects, at most so many per object and up
+    # to evaluation.force.max_objects objects
     **dict.fromkeys(
         [
             "make_force_test_set",
@@ -103,7 +104,7 @@ RULE_UNITS = {
             "simulate_force",
             "make_force_table",
         ],
-        "test_objects",
+        "force_objects",
     ),
     "extract_language_force_only": "instances",  # the force-only ones: a share of the instances
     "train_force_head": "train",  # the force-labelled training instances, a fixed number of epochs
@@ -122,6 +123,7 @@ class Units:
     cgn_objects: float
     pretrain_objects: float
     challenge_objects: float
+    force_objects: float
 
     @property
     def train_epochs(self) -> float:
@@ -137,13 +139,9 @@ def _rows(paths) -> int:
     return sum(pq.ParquetFile(p).metadata.num_rows for p in paths)
 
 
-def _cgn_objects(cfg: dict, test_objects: float) -> float:
-    cap = cfg["evaluation"]["contact_graspnet"]["max_objects"]
-    return test_objects if cap is None else min(cap, test_objects)
-
-
-def _challenge_objects(cfg: dict, test_objects: float) -> float:
-    cap = cfg["evaluation"]["challenge"]["max_objects"]
+def _capped_objects(cfg: dict, stage: str, test_objects: float) -> float:
+    """The test objects of an evaluation set capped by ``evaluation.<stage>.max_objects``."""
+    cap = cfg["evaluation"][stage]["max_objects"]
     return test_objects if cap is None else min(cap, test_objects)
 
 
@@ -171,9 +169,10 @@ def run_units(results, cfg: dict) -> Units:
         test=int((splits.split == "test").sum()),
         test_objects=test_objects,
         epochs=cfg["network"]["epochs"],
-        cgn_objects=_cgn_objects(cfg, test_objects),
+        cgn_objects=_capped_objects(cfg, "contact_graspnet", test_objects),
         pretrain_objects=_pretrain_objects(cfg, objects),
-        challenge_objects=_challenge_objects(cfg, test_objects),
+        challenge_objects=_capped_objects(cfg, "challenge", test_objects),
+        force_objects=_capped_objects(cfg, "force", test_objects),
     )
 
 
@@ -198,9 +197,10 @@ def target_units(cfg: dict, run: Units) -> Units:
         test=labelled * split["test"],
         test_objects=test_objects,
         epochs=cfg["network"]["epochs"],
-        cgn_objects=_cgn_objects(cfg, test_objects),
+        cgn_objects=_capped_objects(cfg, "contact_graspnet", test_objects),
         pretrain_objects=_pretrain_objects(cfg, objects),
-        challenge_objects=_challenge_objects(cfg, test_objects),
+        challenge_objects=_capped_objects(cfg, "challenge", test_objects),
+        force_objects=_capped_objects(cfg, "force", test_objects),
     )
 
 

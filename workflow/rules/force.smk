@@ -115,6 +115,7 @@ rule make_force_test_set:
         "../envs/core.yaml"
     params:
         max_per_object=config["language"]["split"]["max_test_per_object"],
+        max_objects=FORCE["max_objects"],
         seed=config["seed"],
     script:
         "../scripts/make_force_test_set.py"

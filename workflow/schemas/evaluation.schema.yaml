@@ -35,6 +35,7 @@ properties:
     description: "Table V (phygrasp.evaluation.force_table): the force-labelled test instances, each grasped by one pair at the fixed grip force and at a force set per pair"
     properties:
       oracle_factor: {type: number, minimum: 1, default: 1.2, description: "force_oracle squeezes at this multiple of the pair's least squeeze s_min, kept inside its admissible interval"}
+      max_objects: {type: [integer, "null"], minimum: 1, default: null, description: "test objects Table V's instances are drawn from (a seeded subset, evaluation.object_subset); null = every test object. Its set grows with the test objects, so a large dataset caps it"}
       heuristic_safety: {type: number, exclusiveMinimum: 0, default: 2.0, description: "force_heuristic squeezes at this multiple of m g / (2 mu_min), from the instance's mass and least part friction alone (an estimate from a stated mass and friction), capped at gripper.max_force"}
   challenge:
     type: object

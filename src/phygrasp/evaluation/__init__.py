@@ -19,24 +19,27 @@ force_table.force_test_set / force_methods / force_table             -> Table V'
 force_learned.learned_force_pairs(bridge_dir, head_dir, data, test_ids, shared, shared_index, inference,
                                   gripper, variant)              -> {learned Table V row: FORCED_PAIRS}
 rulegraph.plot_rulegraph(names, edges, path)                       -> the workflow's rule graph, PNG
-evaluation_ids(splits, max_objects, seed) / simulated_object_ids(splits)
+evaluation_ids(splits, max_objects, seed) / object_subset(objects, max_objects, seed) / simulated_object_ids(splits)
 """
+
+
+def object_subset(objects, max_objects: int | None, seed: int) -> set[str]:
+    """``max_objects`` of ``objects`` (ids; all of them for None), drawn in one seeded order of the
+    sorted ids, so that over the same objects a smaller cap's subset lies inside a larger's."""
+    from phygrasp.rng import rng_for
+
+    objects = sorted(set(objects))
+    if max_objects is None or max_objects >= len(objects):
+        return set(objects)
+    return {objects[i] for i in rng_for(seed, "eval", "subset").permutation(len(objects))[:max_objects]}
 
 
 def evaluation_ids(splits, max_objects: int | None, seed: int) -> list[str]:
     """Test instance ids to evaluate a method on: all of them, or (``max_objects``) those of a
-    seeded subset of the test objects, for methods too slow to run on the whole test set."""
-    import numpy as np
-
-    from phygrasp.rng import rng_for
-
+    seeded subset of the test objects (``object_subset``), for sets too costly to run on them all."""
     rows = [r for r in splits.select(["instance_id", "object_id", "split"]).to_pylist() if r["split"] == "test"]
-    objects = sorted({r["object_id"] for r in rows})
-    if max_objects is not None and max_objects < len(objects):
-        keep = rng_for(seed, "eval", "subset").permutation(len(objects))[:max_objects]
-        chosen = {objects[i] for i in np.sort(keep)}
-        rows = [r for r in rows if r["object_id"] in chosen]
-    return sorted(r["instance_id"] for r in rows)
+    chosen = object_subset([r["object_id"] for r in rows], max_objects, seed)
+    return sorted(r["instance_id"] for r in rows if r["object_id"] in chosen)
 
 
 def simulated_object_ids(splits) -> set[str]:

@@ -1,6 +1,6 @@
 """Table V (issue 38): the fixed grip force against a force set per pair, on the force-aware test set.
 
-    force_test_set(force_grasps, splits, max_per_object, seed)        -> FORCE_TEST
+    force_test_set(force_grasps, splits, max_per_object, seed[, max_objects]) -> FORCE_TEST
     force_methods(force_grasps, instances, test, gripper, cfg, gravity, seed)
                                                                       -> ({method: FORCED_PAIRS}, FORCE_INTERVALS)
     force_table(trials, intervals, test)                              -> Table V rows
@@ -42,11 +42,16 @@ OUTCOMES = ("success", "slipped", "broke", "collision_on_approach")  # the share
 SLACK = 1e-6  # relative, on an interval's ends
 
 
-def force_test_set(force_grasps: pa.Table, splits: pa.Table, max_per_object: int, seed: int) -> pa.Table:
-    """The force-labelled instances of the test objects (FORCE_TEST), at most ``max_per_object``
-    per object, a seeded subset rng_for(seed, "eval", "force", object)."""
+def force_test_set(
+    force_grasps: pa.Table, splits: pa.Table, max_per_object: int, seed: int, max_objects: int | None = None
+) -> pa.Table:
+    """The force-labelled instances of the test objects (FORCE_TEST), or of ``max_objects`` of them
+    (``evaluation.object_subset``), at most ``max_per_object`` per object, a seeded subset
+    rng_for(seed, "eval", "force", object)."""
+    from phygrasp.evaluation import object_subset
+
     split = splits.select(["object_id", "split"]).to_pandas()
-    objects = set(split.object_id[split.split.isin(["test", "test_spare"])])
+    objects = object_subset(split.object_id[split.split.isin(["test", "test_spare"])], max_objects, seed)
     by_object: dict[str, list[dict]] = {}
     for r in force_grasps.select(["instance_id", "object_id", "n_at_grip", "n_crushed_at_grip"]).to_pylist():
         if r["object_id"] in objects:
